@@ -1,0 +1,129 @@
+"""physics.md test 7: the trilinear deposit, interpolation and back-coupling are adjoint and exact.
+
+Claims (tolerance 1e-12 each): weights sum to 1 for every particle, near walls too; a linear field
+is interpolated exactly where all 8 nodes are fluid; sum_n phi_n = sum_p V_p; and the momentum
+given to the fluid balances the particles' exactly, sum_n (1 - phi_n) F_n = -sum_p F_h,p.
+"""
+
+import numpy as np
+import pytest
+
+from solver import coupling
+
+
+def staircase_pipe_mask(n=28, nz=16, radius=13.1):
+    # The paper's staircase section (physics.md 7.1), built here so the test does not depend on
+    # the fluid module: axis on a node corner, fluid where r < D/2.
+    i = np.arange(n) - (n - 1) / 2
+    r2 = i[:, None] ** 2 + i[None, :] ** 2
+    solid2d = r2 >= radius ** 2
+    return np.repeat(solid2d[:, :, None], nz, axis=2)
+
+
+def random_particles_in_cylinder(rng, count, axis=13.5, wall_radius=13.11, r_p=0.258, nz=16):
+    radius = (wall_radius - r_p) * np.sqrt(rng.random(count))
+    angle = 2 * np.pi * rng.random(count)
+    z = rng.uniform(1.5 + r_p, nz - 1.5 - r_p, count)
+    return np.column_stack([axis + radius * np.cos(angle), axis + radius * np.sin(angle), z])
+
+
+@pytest.fixture
+def pipe_case():
+    rng = np.random.default_rng(7)
+    solid = staircase_pipe_mask()
+    position = random_particles_in_cylinder(rng, 3000)
+    work = coupling.CouplingWorkspace(solid, len(position))
+    work.update_weights(position)
+    volume = np.full(len(position), 4 / 3 * np.pi * 0.258 ** 3)
+    return rng, solid, position, work, volume
+
+
+def test_weights_sum_to_one_including_wall_particles(pipe_case):
+    _, solid, position, work, _ = pipe_case
+    assert solid.sum() // solid.shape[2] == 784 - 540
+    np.testing.assert_allclose(work.weights.sum(axis=1), 1.0, atol=1e-12)
+    # some particles straddle the staircase, so the renormalisation is exercised
+    touches_wall = (work.weights == 0).any(axis=1)
+    assert touches_wall.sum() > 50
+
+
+def test_deposited_volume_equals_particle_volume(pipe_case):
+    _, solid, _, work, volume = pipe_case
+    work.deposit(volume)
+    assert abs(work.phi.sum() - volume.sum()) < 1e-12 * volume.sum()
+    assert np.all(work.phi[solid] == 0.0)
+
+
+def test_linear_field_is_interpolated_exactly_in_the_interior():
+    rng = np.random.default_rng(3)
+    shape = (10, 11, 12)
+    solid = np.zeros(shape, dtype=bool)
+    position = rng.uniform(0.0, 1.0, (500, 3)) * (np.array(shape) - 1)
+    work = coupling.CouplingWorkspace(solid, len(position))
+    work.update_weights(position)
+    x, y, z = np.meshgrid(*[np.arange(s, dtype=float) for s in shape], indexing="ij")
+    scalar = 0.3 + 0.7 * x - 1.1 * y + 0.25 * z
+    out = np.empty(len(position))
+    coupling.interpolate_scalar(scalar, work.base, work.weights, work.periodic, out)
+    expected = 0.3 + 0.7 * position[:, 0] - 1.1 * position[:, 1] + 0.25 * position[:, 2]
+    np.testing.assert_allclose(out, expected, atol=1e-12)
+    vector = np.stack([scalar, 2 * scalar, -x])
+    out3 = np.empty((len(position), 3))
+    coupling.interpolate_vector(vector, work.base, work.weights, work.periodic, out3)
+    np.testing.assert_allclose(out3, np.column_stack([expected, 2 * expected, -position[:, 0]]),
+                               atol=1e-12)
+
+
+def test_back_coupling_conserves_momentum(pipe_case):
+    rng, _, _, work, volume = pipe_case
+    # a dense cluster so that some nodes exceed the clipping threshold as well
+    work.deposit(volume * 40)
+    assert work.phi.max() > coupling.MAX_SOLIDS_FRACTION
+    fluid_on_particle = rng.normal(size=(len(volume), 3))
+    force = np.zeros((3,) + work.phi.shape)
+    coupling.spread_reaction_force(work.base, work.weights, fluid_on_particle, work.phi,
+                                   work.periodic, force)
+    fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    fluid_momentum = (fluid_fraction[None] * force).reshape(3, -1).sum(axis=1)
+    np.testing.assert_allclose(fluid_momentum, -fluid_on_particle.sum(axis=0), atol=1e-12 * len(volume))
+
+
+def test_periodic_axis_wraps_the_deposit():
+    solid = np.zeros((4, 4, 6), dtype=bool)
+    position = np.array([[1.5, 1.5, 5.75]])
+    work = coupling.CouplingWorkspace(solid, 1, periodic=(False, False, True))
+    work.update_weights(position)
+    work.deposit(np.array([1.0]))
+    # 25 % of the volume wraps round to layer 0
+    assert work.phi[:, :, 0].sum() == pytest.approx(0.75)
+    assert work.phi[:, :, 5].sum() == pytest.approx(0.25)
+
+
+def test_self_volume_share_is_between_an_eighth_and_all():
+    # P3.2: an isolated particle sees V_p sum W^2, between V_p/8 (centred in a cell) and V_p (on a node)
+    solid = np.zeros((4, 4, 4), dtype=bool)
+    position = np.array([[1.5, 1.5, 1.5], [1.0, 1.0, 1.0], [1.2, 1.7, 1.4]])
+    work = coupling.CouplingWorkspace(solid, 3)
+    work.update_weights(position)
+    share = np.empty(3)
+    coupling.self_volume_fraction(work.weights, np.ones(3), share)
+    np.testing.assert_allclose(share[:2], [1 / 8, 1.0], atol=1e-14)
+    assert 1 / 8 < share[2] < 1.0
+
+
+def test_material_acceleration_of_a_steady_linear_shear_is_zero_and_curl_is_exact():
+    shape = (6, 6, 6)
+    solid = np.zeros(shape, dtype=bool)
+    x, y, z = np.meshgrid(*[np.arange(s, dtype=float) for s in shape], indexing="ij")
+    u = np.stack([0.01 * y, np.zeros(shape), np.zeros(shape)])
+    vort = np.empty_like(u)
+    acc = np.empty_like(u)
+    coupling.vorticity_and_material_acceleration(u, u.copy(), solid, np.zeros(3, bool), vort, acc)
+    np.testing.assert_allclose(vort[2], -0.01, atol=1e-15)
+    np.testing.assert_allclose(vort[:2], 0.0, atol=1e-15)
+    # u . grad u = u_y du/dy = 0 for simple shear
+    np.testing.assert_allclose(acc, 0.0, atol=1e-15)
+    # and a uniform acceleration shows up as du/dt
+    acc2 = np.empty_like(u)
+    coupling.vorticity_and_material_acceleration(u + 1e-4, u, solid, np.zeros(3, bool), vort, acc2)
+    np.testing.assert_allclose(acc2[1:], 1e-4, atol=1e-15)
