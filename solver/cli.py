@@ -1,0 +1,92 @@
+"""The ``fluidbed`` command line.
+
+    fluidbed run CONFIG.yaml --out RUN.nc [--set section.key=value ...] [--threads N]
+    fluidbed check CONFIG.yaml [--set ...]     # validate and print the lattice parameters
+
+Exit status: 0 success; 2 invalid input (one line on stderr naming the key, the value and the
+limit, before any compute); 3 the run went unstable (the watchdog's message says when and where);
+1 any other failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+EXIT_INVALID = 2
+EXIT_UNSTABLE = 3
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, like a config error
+        self.exit(EXIT_INVALID, f"fluidbed: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="fluidbed", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    run = sub.add_parser("run", help="run one fluidized-bed simulation")
+    run.add_argument("config", help="YAML configuration in SI units")
+    run.add_argument("--out", required=True, help="result file (netCDF), written atomically")
+    run.add_argument("--set", dest="overrides", action="append", default=[],
+                     metavar="SECTION.KEY=VALUE", help="override one config key (repeatable)")
+    run.add_argument("--threads", type=int, default=None,
+                     help="numba threads (default: run.threads, 0 = all cores)")
+    run.add_argument("--checkpoint-dir", default=None,
+                     help="where checkpoints live (default: next to --out)")
+    run.add_argument("--restart", action="store_true",
+                     help="ignore an existing checkpoint and start over")
+    run.add_argument("-q", "--quiet", action="store_true", help="log warnings only")
+
+    check = sub.add_parser("check", help="validate a config and print its lattice parameters")
+    check.add_argument("config")
+    check.add_argument("--set", dest="overrides", action="append", default=[],
+                       metavar="SECTION.KEY=VALUE")
+    return parser
+
+
+def _configure_logging(quiet: bool) -> None:
+    logging.basicConfig(level=logging.WARNING if quiet else logging.INFO,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+                        datefmt="%H:%M:%S", stream=sys.stderr)
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    # imported after parsing so that `--help` and usage errors answer at once
+    from .config import ConfigError, load_config
+
+    try:
+        cfg = load_config(args.config, overrides=args.overrides)
+        params = cfg.lattice()
+        if getattr(args, "threads", None) is not None and args.threads < 0:
+            raise ConfigError(f"--threads = {args.threads}: must be >= 0 (0 = all cores)")
+    except ConfigError as exc:
+        print(f"fluidbed: error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+
+    if args.command == "check":
+        for field, value in sorted(vars(params).items()):
+            print(f"{field:28s} {value}")
+        return 0
+
+    _configure_logging(args.quiet)
+    from .simulation import SimulationUnstable, run
+
+    try:
+        run(cfg, out=args.out, threads=args.threads, checkpoint_dir=args.checkpoint_dir,
+            restart=args.restart, command_line=["fluidbed"] + list(argv if argv is not None
+                                                                  else sys.argv[1:]))
+    except SimulationUnstable as exc:
+        print(f"fluidbed: unstable: {exc}", file=sys.stderr)
+        return EXIT_UNSTABLE
+    except ConfigError as exc:
+        print(f"fluidbed: error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
