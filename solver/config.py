@@ -1,0 +1,707 @@
+"""SI configuration of a fluidized-bed run: schema, defaults, validation, overrides.
+
+A run is described by a YAML file in SI units with the sections ``fluid``, ``particles``,
+``pipe``, ``inlet``, ``gravity`` (a scalar), ``numerics`` and ``run`` (the key reference,
+with units, defaults and limits, is ``docs/config.md``, generated from :data:`SCHEMA` by
+:func:`config_reference_markdown`). Every key has a default taken from the paper's case
+(Kroll-Rabotin et al., Table 1; physics.md section 8), so an empty file is a valid config.
+
+:func:`load_config` merges the file (or a dict) over the defaults, applies ``--set``
+overrides (:func:`apply_overrides`), checks every key (unknown key, type, finiteness,
+range) and then the cross-key limits that need the lattice conversion of
+:mod:`solver.units` (inlet Mach number, tau_0 - 1/2 > 0, grid size, bead packing, DEM
+contact resolution). The first violation raises :class:`ConfigError` whose message is one
+line: ``dotted.key = value: limit``. Nothing here imports numba.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import re
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import yaml
+
+__all__ = [
+    "ConfigError",
+    "Config",
+    "FluidConfig",
+    "ParticlesConfig",
+    "PipeConfig",
+    "InletConfig",
+    "ForceSwitches",
+    "NumericsConfig",
+    "RunConfig",
+    "SCHEMA",
+    "Key",
+    "load_config",
+    "apply_overrides",
+    "default_config_dict",
+    "read_yaml",
+    "parse_yaml_value",
+    "config_reference_markdown",
+]
+
+
+class ConfigError(ValueError):
+    """An invalid configuration. The message is one line: ``key = value: limit``."""
+
+
+# --------------------------------------------------------------------------------------
+# YAML: PyYAML implements YAML 1.1, where ``1e-3`` (no dot) is a *string*. Users write
+# SI values like ``radius: 1e-3``, so the loader also resolves YAML 1.2 style floats.
+class _ConfigLoader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1e-3``, ``+2E5`` as floats (YAML 1.2 core schema)."""
+
+
+_ConfigLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def read_yaml(path: str | os.PathLike) -> Any:
+    """Read a YAML file with the config loader (``1e-3`` is a float)."""
+    with open(path, encoding="utf-8") as handle:
+        return yaml.load(handle, Loader=_ConfigLoader)
+
+
+def parse_yaml_value(text: str) -> Any:
+    """Parse one scalar or flow value as YAML (``"0.1"`` -> 0.1, ``"[1, 2]"`` -> [1, 2])."""
+    return yaml.load(text, Loader=_ConfigLoader)
+
+
+# --------------------------------------------------------------------------------------
+# Schema
+@dataclass(frozen=True)
+class Key:
+    """Specification of one config key.
+
+    ``kind`` is one of ``float``, ``int``, ``bool``, ``str``, ``float_list``.
+    Numeric bounds: ``low``/``high`` with ``low_open``/``high_open`` (strict inequality).
+    ``choices`` restricts strings. ``nullable`` allows ``null`` (meaning of null in ``doc``).
+    ``reason`` is appended to a range error.
+    """
+
+    kind: str
+    default: Any
+    unit: str
+    doc: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple[str, ...] = ()
+    nullable: bool = False
+    reason: str = ""
+
+    def limit_text(self) -> str:
+        """Human-readable limit, e.g. ``in (0, 1]`` or ``> 0``."""
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.low is not None and self.high is not None:
+            left = "(" if self.low_open else "["
+            right = ")" if self.high_open else "]"
+            return f"in {left}{_fmt(self.low)}, {_fmt(self.high)}{right}"
+        if self.low is not None:
+            return (">" if self.low_open else ">=") + f" {_fmt(self.low)}"
+        if self.high is not None:
+            return ("<" if self.high_open else "<=") + f" {_fmt(self.high)}"
+        return ""
+
+
+def _fmt(value: Any) -> str:
+    """Short one-line representation of a value for messages."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    text = repr(value)
+    text = text.replace("\n", " ").replace("\r", " ")
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+_FORCE_DOC = "switch for the {} term of the particle equation of motion (physics.md 4, 5)"
+
+#: The complete schema: section -> key -> :class:`Key`, or a nested dict for sub-sections.
+#: ``gravity`` is a top-level scalar key. Defaults are the paper's case (physics.md 8).
+SCHEMA: dict[str, Any] = {
+    "fluid": {
+        "density": Key("float", 1000.0, "kg/m3", "fluid density rho_f", low=0.0, low_open=True),
+        "kinematic_viscosity": Key(
+            "float", 1.0e-6, "m2/s", "molecular kinematic viscosity nu", low=0.0, low_open=True
+        ),
+    },
+    "particles": {
+        "count": Key("int", 45000, "-", "number of beads (0: empty pipe)", low=0),
+        "radius": Key("float", 1.0e-3, "m", "bead radius r_p", low=0.0, low_open=True),
+        "density": Key("float", 2540.0, "kg/m3", "bead density rho_p", low=0.0, low_open=True),
+        "restitution": Key(
+            "float",
+            0.97,
+            "-",
+            "normal coefficient of restitution (a velocity ratio unless "
+            "restitution_is_energy_ratio; physics.md 6, 11.6)",
+            low=0.0,
+            high=1.0,
+            low_open=True,
+        ),
+        "restitution_is_energy_ratio": Key(
+            "bool",
+            False,
+            "-",
+            "read restitution as the paper's energy ratio k; the velocity restitution is "
+            "then sqrt(restitution) (physics.md 11.6)",
+        ),
+        "friction": Key("float", 0.3, "-", "Coulomb friction coefficient f_C", low=0.0),
+        "stiffness": Key(
+            "float",
+            16.7,
+            "N/m",
+            "normal spring stiffness k_n (sigma of Table 1: 0.0516 lattice)",
+            low=0.0,
+            low_open=True,
+        ),
+    },
+    "pipe": {
+        "diameter": Key("float", 0.1016, "m", "pipe inner diameter D", low=0.0, low_open=True),
+        "height": Key(
+            "float",
+            0.4961,
+            "m",
+            "pipe (domain) height; nz = round(height / dx) lattice layers (128 for the paper)",
+            low=0.0,
+            low_open=True,
+        ),
+    },
+    "inlet": {
+        "superficial_velocity": Key(
+            "float",
+            0.1525,
+            "m/s",
+            "superficial velocity U = mean of the imposed inlet profile (physics.md 7.2)",
+            low=0.0,
+        ),
+        "ramp_time": Key(
+            "float",
+            0.75,
+            "s",
+            "linear ramp of the inlet velocity from 0 (0.75 s = 5000 steps; physics.md 7.2); "
+            "must not exceed run.averaging_start",
+            low=0.0,
+        ),
+    },
+    "gravity": Key(
+        "float", 9.81, "m/s2", "gravitational acceleration, magnitude, acting in -z", low=0.0
+    ),
+    "numerics": {
+        "particle_radius_cells": Key(
+            "float",
+            0.258,
+            "cells",
+            "r_p / dx: sets the grid spacing dx = particles.radius / particle_radius_cells",
+            low=0.0,
+            high=0.5,
+            low_open=True,
+            high_open=True,
+            reason="the point-particle model needs a bead diameter smaller than one cell",
+        ),
+        "time_step": Key("float", 150e-6, "s", "fluid time step dt", low=0.0, low_open=True),
+        "lattice": Key(
+            "str", "D3Q19", "-", "velocity set (physics.md 1.1)", choices=("D3Q19", "FCHC18")
+        ),
+        "collision": Key(
+            "str",
+            "hybrid",
+            "-",
+            "collision operator: hybrid regularized (default), regularized, or plain BGK "
+            "(verification only; physics.md 1.3, 7.2)",
+            choices=("hybrid", "regularized", "bgk"),
+        ),
+        "hybrid_sigma": Key(
+            "float",
+            0.99,
+            "-",
+            "weight of the Pi^neq stress in the hybrid regularization (physics.md 7.2)",
+            low=0.0,
+            high=1.0,
+        ),
+        "smagorinsky_constant": Key(
+            "float", 0.1, "-", "Smagorinsky constant C_S (physics.md 2)", low=0.0
+        ),
+        "dem_substeps": Key(
+            "int",
+            10,
+            "-",
+            "DEM sub-steps per fluid step (physics.md 6); a contact must span >= 10 sub-steps",
+            low=1,
+        ),
+        "drag_form": Key(
+            "str",
+            "superficial",
+            "-",
+            "drag closure: superficial (Di Felice, default), paper (eq. 7 literal), "
+            "mixed (physics.md 4.1)",
+            choices=("superficial", "paper", "mixed"),
+        ),
+        "precision": Key(
+            "str", "float64", "-", "floating-point type of the fluid fields",
+            choices=("float64", "float32"),
+        ),
+        "exclude_self_volume": Key(
+            "bool",
+            False,
+            "-",
+            "subtract a bead's own volume from the solids fraction it feels (physics.md 3.2)",
+        ),
+        "outlet": Key(
+            "str",
+            "extrapolation",
+            "-",
+            "outlet closure: non-equilibrium extrapolation anchored at rho_0 (default) or "
+            "the paper's zero gradient (drifts; physics.md 7.3)",
+            choices=("extrapolation", "zero_gradient"),
+        ),
+        "forces": {
+            "drag": Key("bool", True, "-", _FORCE_DOC.format("drag (4.1)")),
+            "shear_lift": Key("bool", True, "-", _FORCE_DOC.format("slip-shear lift (4.2)")),
+            "rotation_lift": Key(
+                "bool", True, "-", _FORCE_DOC.format("slip-rotation lift (4.3)")
+            ),
+            "added_mass": Key(
+                "bool", True, "-", _FORCE_DOC.format("added-mass and stress-gradient (4.4)")
+            ),
+            "gravity": Key(
+                "bool", True, "-", _FORCE_DOC.format("gravity-buoyancy (rho_p - rho_bar) g")
+            ),
+            "rotational_drag": Key(
+                "bool", True, "-", _FORCE_DOC.format("rotational drag torque (5)")
+            ),
+        },
+    },
+    "run": {
+        "duration": Key("float", 10.0, "s", "simulated time", low=0.0, low_open=True),
+        "averaging_start": Key(
+            "float",
+            5.0,
+            "s",
+            "start of the time-averaging window [averaging_start, duration]; < duration",
+            low=0.0,
+        ),
+        "sample_interval": Key(
+            "float",
+            0.015,
+            "s",
+            "interval between samples of time series and averages; >= numerics.time_step "
+            "and <= duration - averaging_start",
+            low=0.0,
+            low_open=True,
+        ),
+        "seed": Key("int", 12345, "-", "random seed of the initial packing", low=0),
+        "snapshot_times": Key(
+            "float_list",
+            None,
+            "s",
+            "times of the central-plane solids-fraction snapshots, each in [0, duration]; "
+            "null: one snapshot at the end of the run",
+            nullable=True,
+            low=0.0,
+        ),
+        "checkpoint_interval": Key(
+            "float", 600.0, "s (wall clock)", "wall-clock interval between checkpoints",
+            low=0.0, low_open=True,
+        ),
+        "threads": Key("int", 0, "-", "numba threads (0: all available)", low=0),
+    },
+}
+
+
+def _iter_keys(schema: Mapping[str, Any], prefix: str = ""):
+    """Yield (dotted path, Key) for every leaf of a schema."""
+    for name, spec in schema.items():
+        path = f"{prefix}{name}"
+        if isinstance(spec, Key):
+            yield path, spec
+        else:
+            yield from _iter_keys(spec, path + ".")
+
+
+def default_config_dict() -> dict[str, Any]:
+    """The defaults as a nested dict (the paper's case)."""
+
+    def build(schema):
+        out = {}
+        for name, spec in schema.items():
+            out[name] = copy.deepcopy(spec.default) if isinstance(spec, Key) else build(spec)
+        return out
+
+    return build(SCHEMA)
+
+
+# --------------------------------------------------------------------------------------
+# Frozen dataclass tree
+@dataclass(frozen=True)
+class FluidConfig:
+    """``fluid``: density [kg/m3], kinematic_viscosity [m2/s]."""
+
+    density: float
+    kinematic_viscosity: float
+
+
+@dataclass(frozen=True)
+class ParticlesConfig:
+    """``particles``: beads (physics.md 4-6). SI units; see :data:`SCHEMA`."""
+
+    count: int
+    radius: float
+    density: float
+    restitution: float
+    restitution_is_energy_ratio: bool
+    friction: float
+    stiffness: float
+
+    @property
+    def velocity_restitution(self) -> float:
+        """Velocity restitution e used by the DEM (sqrt of an energy ratio; physics.md 11.6)."""
+        return math.sqrt(self.restitution) if self.restitution_is_energy_ratio else self.restitution
+
+
+@dataclass(frozen=True)
+class PipeConfig:
+    """``pipe``: diameter [m], height [m]."""
+
+    diameter: float
+    height: float
+
+
+@dataclass(frozen=True)
+class InletConfig:
+    """``inlet``: superficial_velocity [m/s], ramp_time [s]."""
+
+    superficial_velocity: float
+    ramp_time: float
+
+
+@dataclass(frozen=True)
+class ForceSwitches:
+    """``numerics.forces``: which terms of the particle equations are on."""
+
+    drag: bool
+    shear_lift: bool
+    rotation_lift: bool
+    added_mass: bool
+    gravity: bool
+    rotational_drag: bool
+
+
+@dataclass(frozen=True)
+class NumericsConfig:
+    """``numerics``: discretisation and model choices."""
+
+    particle_radius_cells: float
+    time_step: float
+    lattice: str
+    collision: str
+    hybrid_sigma: float
+    smagorinsky_constant: float
+    dem_substeps: int
+    drag_form: str
+    precision: str
+    exclude_self_volume: bool
+    outlet: str
+    forces: ForceSwitches
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """``run``: schedule of the run. ``snapshot_times`` is resolved (never None)."""
+
+    duration: float
+    averaging_start: float
+    sample_interval: float
+    seed: int
+    snapshot_times: tuple[float, ...]
+    checkpoint_interval: float
+    threads: int
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated run configuration in SI units. Build it with :func:`load_config`."""
+
+    fluid: FluidConfig
+    particles: ParticlesConfig
+    pipe: PipeConfig
+    inlet: InletConfig
+    gravity: float
+    numerics: NumericsConfig
+    run: RunConfig
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain dict (JSON-serialisable; lists, not tuples) for provenance.
+
+        ``load_config(cfg.to_dict())`` rebuilds an equal Config.
+        """
+        data = asdict(self)
+        data["run"]["snapshot_times"] = list(data["run"]["snapshot_times"])
+        return data
+
+    def lattice(self):
+        """The lattice-unit parameters of this config (:func:`solver.units.lattice_parameters`)."""
+        from . import units
+
+        return units.lattice_parameters(self)
+
+
+_SECTION_CLASSES = {
+    "fluid": FluidConfig,
+    "particles": ParticlesConfig,
+    "pipe": PipeConfig,
+    "inlet": InletConfig,
+    "numerics": NumericsConfig,
+    "run": RunConfig,
+}
+
+
+# --------------------------------------------------------------------------------------
+# Per-key checks
+def _error(path: str, value: Any, limit: str) -> ConfigError:
+    return ConfigError(f"{path} = {_fmt(value)}: {limit}")
+
+
+def _check_number(path: str, value: Any, spec: Key, integer: bool) -> float | int:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        kind = "an integer" if integer else "a number"
+        raise _error(path, value, f"must be {kind} (got {type(value).__name__})")
+    if integer and not isinstance(value, (int, np.integer)):
+        raise _error(path, value, "must be an integer")
+    if integer:
+        value = int(value)
+        if abs(value) >= 2**63:
+            raise _error(path, value, "must fit a 64-bit integer")
+    else:
+        try:
+            value = float(value)
+        except OverflowError:
+            raise _error(path, value, "must be finite") from None
+        if not math.isfinite(value):
+            raise _error(path, value, "must be finite")
+    bad = False
+    if spec.low is not None:
+        bad |= value <= spec.low if spec.low_open else value < spec.low
+    if spec.high is not None:
+        bad |= value >= spec.high if spec.high_open else value > spec.high
+    if bad:
+        limit = f"must be {spec.limit_text()}"
+        if spec.reason:
+            limit += f" ({spec.reason})"
+        raise _error(path, value, limit)
+    return value
+
+
+def _check_value(path: str, value: Any, spec: Key) -> Any:
+    if value is None:
+        if spec.nullable:
+            return None
+        raise _error(path, value, f"must not be null ({spec.kind})")
+    if spec.kind == "float":
+        return _check_number(path, value, spec, integer=False)
+    if spec.kind == "int":
+        return _check_number(path, value, spec, integer=True)
+    if spec.kind == "bool":
+        if not isinstance(value, (bool, np.bool_)):
+            raise _error(path, value, "must be true or false")
+        return bool(value)
+    if spec.kind == "str":
+        if not isinstance(value, str):
+            raise _error(path, value, f"must be a string, {spec.limit_text()}")
+        if spec.choices and value not in spec.choices:
+            raise _error(path, value, f"must be {spec.limit_text()}")
+        return value
+    if spec.kind == "float_list":
+        if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sequence):
+            raise _error(path, value, "must be a list of numbers")
+        return tuple(
+            _check_number(f"{path}[{i}]", item, spec, integer=False)
+            for i, item in enumerate(value)
+        )
+    raise AssertionError(f"unknown kind {spec.kind!r} in schema for {path}")
+
+
+def _normalize(data: Any, schema: Mapping[str, Any], prefix: str) -> dict[str, Any]:
+    """Check a (sub-)section against its schema and fill in defaults."""
+    where = prefix[:-1] if prefix else "config"
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise _error(where, data, "must be a mapping of keys to values")
+    for name in data:
+        if not isinstance(name, str) or name not in schema:
+            allowed = ", ".join(schema)
+            raise _error(f"{prefix}{name}", data[name], f"unknown key (allowed: {allowed})")
+    out: dict[str, Any] = {}
+    for name, spec in schema.items():
+        path = f"{prefix}{name}"
+        if isinstance(spec, Key):
+            value = data[name] if name in data else copy.deepcopy(spec.default)
+            out[name] = _check_value(path, value, spec)
+        else:
+            out[name] = _normalize(data.get(name), spec, path + ".")
+    return out
+
+
+def _resolve(data: dict[str, Any]) -> None:
+    """Fill in values whose default depends on other keys (in place)."""
+    run = data["run"]
+    if run["snapshot_times"] is None:
+        run["snapshot_times"] = (run["duration"],)
+    run["snapshot_times"] = tuple(sorted(set(run["snapshot_times"])))
+
+
+def _check_schedule(cfg: Config) -> None:
+    run, dt = cfg.run, cfg.numerics.time_step
+    if run.averaging_start >= run.duration:
+        raise _error(
+            "run.averaging_start", run.averaging_start, f"must be < run.duration = {_fmt(run.duration)}"
+        )
+    window = run.duration - run.averaging_start
+    if run.sample_interval > window:
+        raise _error(
+            "run.sample_interval",
+            run.sample_interval,
+            f"must be <= run.duration - run.averaging_start = {_fmt(window)}",
+        )
+    if run.sample_interval < dt:
+        raise _error(
+            "run.sample_interval", run.sample_interval, f"must be >= numerics.time_step = {_fmt(dt)}"
+        )
+    if run.duration < dt:
+        raise _error("run.duration", run.duration, f"must be >= numerics.time_step = {_fmt(dt)}")
+    for i, t in enumerate(run.snapshot_times):
+        if t > run.duration:
+            raise _error(
+                f"run.snapshot_times[{i}]", t, f"must be <= run.duration = {_fmt(run.duration)}"
+            )
+    if cfg.inlet.ramp_time > run.averaging_start:
+        raise _error(
+            "inlet.ramp_time",
+            cfg.inlet.ramp_time,
+            f"must be <= run.averaging_start = {_fmt(run.averaging_start)} "
+            "(do not average over the start-up ramp)",
+        )
+
+
+def _build(data: dict[str, Any]) -> Config:
+    sections = {}
+    for name, cls in _SECTION_CLASSES.items():
+        values = dict(data[name])
+        if name == "numerics":
+            values["forces"] = ForceSwitches(**values["forces"])
+        sections[name] = cls(**values)
+    return Config(gravity=data["gravity"], **sections)
+
+
+def _validate_dict(data: Any) -> Config:
+    normalized = _normalize(data, SCHEMA, "")
+    _resolve(normalized)
+    cfg = _build(normalized)
+    _check_schedule(cfg)
+    from . import units  # the cross-key limits need the SI -> lattice conversion
+
+    units.check_lattice_limits(cfg)
+    return cfg
+
+
+# --------------------------------------------------------------------------------------
+# Public entry points
+def apply_overrides(cfg_dict: Mapping[str, Any] | None, overrides: Sequence[str]) -> dict[str, Any]:
+    """Return a deep copy of ``cfg_dict`` with ``"section.key=value"`` overrides applied.
+
+    Each value is parsed as YAML (``numerics.lattice=FCHC18``, ``run.seed=3``,
+    ``run.snapshot_times=[5, 10]``, ``numerics.forces.drag=false``). Sections missing from
+    ``cfg_dict`` are created. The result is not validated here (``load_config`` does that);
+    malformed override strings raise :class:`ConfigError`.
+    """
+    data: dict[str, Any] = copy.deepcopy(dict(cfg_dict)) if cfg_dict else {}
+    for item in overrides:
+        if not isinstance(item, str) or "=" not in item:
+            raise ConfigError(f"--set {_fmt(item)}: must be of the form section.key=value")
+        path, text = item.split("=", 1)
+        path = path.strip()
+        parts = path.split(".")
+        if not path or any(not p for p in parts):
+            raise ConfigError(f"--set {_fmt(item)}: key must be a dotted path like run.seed")
+        try:
+            value = parse_yaml_value(text)
+        except yaml.YAMLError as exc:
+            reason = str(exc).splitlines()[0]
+            raise ConfigError(f"{path} = {_fmt(text)}: not a valid YAML value ({reason})") from None
+        node = data
+        for depth, part in enumerate(parts[:-1]):
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                where = ".".join(parts[: depth + 1])
+                raise ConfigError(f"{where} = {_fmt(child)}: is not a section, cannot set {path}")
+            node = child
+        node[parts[-1]] = value
+    return data
+
+
+def load_config(
+    source: str | os.PathLike | Mapping[str, Any] | Config | None = None,
+    overrides: Sequence[str] = (),
+) -> Config:
+    """Build and validate a :class:`Config`.
+
+    ``source`` is a YAML path, a nested dict (SI units, any subset of keys), an existing
+    Config (re-validated, overrides applied) or None (all defaults: the paper's case).
+    ``overrides`` are ``"section.key=value"`` strings (the CLI's ``--set``).
+    Raises :class:`ConfigError` (a ValueError) with a one-line message on any problem.
+    """
+    if isinstance(source, Config):
+        data: Any = source.to_dict()
+    elif isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        try:
+            data = read_yaml(path)
+        except OSError as exc:
+            raise ConfigError(f"config file {str(path)!r}: cannot be read ({exc.strerror})") from None
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f" at line {mark.line + 1}" if mark is not None else ""
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            raise ConfigError(f"config file {str(path)!r}: invalid YAML{where} ({problem})") from None
+    elif source is None or isinstance(source, Mapping):
+        data = source
+    else:
+        raise ConfigError(f"config = {_fmt(source)}: must be a YAML path, a mapping or a Config")
+    if overrides:
+        if data is not None and not isinstance(data, Mapping):
+            raise _error("config", data, "must be a mapping of keys to values")
+        data = apply_overrides(data, list(overrides))
+    return _validate_dict(data)
+
+
+def config_reference_markdown() -> str:
+    """Markdown table of every key (dotted path, type, unit, default, limit, meaning)."""
+    lines = [
+        "| key | type | unit | default | limits | meaning |",
+        "|---|---|---|---|---|---|",
+    ]
+    for path, spec in _iter_keys(SCHEMA):
+        default = "null" if spec.default is None else _fmt(spec.default)
+        limits = spec.limit_text()
+        if spec.reason:
+            limits += f" ({spec.reason})"
+        lines.append(
+            f"| `{path}` | {spec.kind} | {spec.unit} | `{default}` | {limits or '-'} | {spec.doc} |"
+        )
+    return "\n".join(lines) + "\n"
