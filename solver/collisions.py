@@ -1,0 +1,422 @@
+"""Soft-sphere contacts: linear spring-dashpot with Coulomb friction, walls, cell-list search.
+
+physics.md section 6 (Cundall & Strack 1979; parameters from Van der Hoef et al. 2006).
+
+Design, chosen so that the contact step is parallel without write races and a ``numba.cuda``
+port can follow it one thread per particle:
+
+* Neighbour search: a cell list over the particles' bounding box with cells of edge >= 2 r_p
+  (the contact distance), built each sub-step by a counting sort on the cell index (O(N + cells)).
+  Overlapping pairs are closer than one cell edge, so they lie in the 27 surrounding cells.
+* Each particle loops over its neighbours and walls and accumulates only its own force and torque
+  ("gather"): no atomics, no pair list. Each pair is evaluated twice (once from each side); the two
+  evaluations are exact floating-point negatives of each other (every quantity is computed from
+  negated inputs in the same order), so Newton's third law holds to round-off.
+* Tangential history: fixed-capacity slots per particle, keyed by the partner id (walls have
+  negative ids). Each side keeps its own copy of the pair's spring, and the two copies stay exact
+  negatives. The kernel reads the previous slots and writes a fresh set, so a contact that opened
+  is dropped simply by not being written (double buffering: the caller swaps the two buffers).
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+# Contact slots per particle: a dense monodisperse bead has at most 12 touching neighbours
+# (kissing number) plus up to 3 walls; 16 leaves one spare.
+CONTACT_SLOTS = 16
+EMPTY_SLOT = -1
+WALL_CYLINDER = -2
+WALL_FLOOR = -3
+WALL_CEILING = -4
+
+
+class PipeWalls(NamedTuple):
+    """Particle walls of the pipe (physics.md 6, 7.4): a cylinder of radius ``radius`` around the
+    axis (axis_x, axis_y), the inlet screen at z = z_floor and the ceiling at z = z_ceiling.
+    Lattice units. Walls act as fixed spheres of infinite radius [P]."""
+
+    axis_x: float
+    axis_y: float
+    radius: float
+    z_floor: float
+    z_ceiling: float
+
+
+def paper_pipe_walls(nz=128):
+    """The paper's pipe: 28 x 28 section, axis at (13.5, 13.5), R_w = sqrt(540/pi) = 13.11
+    (area-equivalent of the 540-node staircase), floor at 1.5, ceiling at nz - 1.5."""
+    if nz < 4:
+        raise ValueError(f"nz must be >= 4, got {nz}")
+    return PipeWalls(13.5, 13.5, math.sqrt(540.0 / math.pi), 1.5, nz - 1.5)
+
+
+def normal_damping(restitution, effective_mass, stiffness):
+    """Van der Hoef et al. (2006): eta = -2 ln(e) sqrt(m_eff k)/sqrt(pi^2 + ln^2 e)."""
+    ln_e = math.log(restitution)
+    return -2.0 * ln_e * math.sqrt(effective_mass * stiffness) / math.sqrt(math.pi**2 + ln_e**2)
+
+
+def contact_time(effective_mass, stiffness, damping):
+    """Duration of a linear spring-dashpot contact, t_c = pi/sqrt(k/m - (eta/(2 m))^2)."""
+    return math.pi / math.sqrt(stiffness / effective_mass - (damping / (2.0 * effective_mass)) ** 2)
+
+
+# --------------------------------------------------------------------------------------------
+# Cell list
+# --------------------------------------------------------------------------------------------
+@njit(cache=True)
+def build_cell_list(position, cell_size):
+    """Counting sort of particles by cell over their bounding box.
+
+    Returns (origin (3,), dims (3,) int64, cell_start (ncells + 1,), cell_particles (N,),
+    particle_cell (N,)). Particles of cell c are cell_particles[cell_start[c]:cell_start[c+1]];
+    cell index = (ix * ny + iy) * nz + iz."""
+    n = position.shape[0]
+    origin = np.empty(3)
+    dims = np.empty(3, dtype=np.int64)
+    for d in range(3):
+        lo = np.inf
+        hi = -np.inf
+        for p in range(n):
+            x = position[p, d]
+            if not (x == x) or abs(x) == np.inf:
+                raise ValueError("particle position is not finite")
+            if x < lo:
+                lo = x
+            if x > hi:
+                hi = x
+        if n == 0:
+            lo = 0.0
+            hi = 0.0
+        origin[d] = lo
+        dims[d] = int((hi - lo) / cell_size) + 1
+    ny = dims[1]
+    nz = dims[2]
+    ncells = dims[0] * ny * nz
+    particle_cell = np.empty(n, dtype=np.int64)
+    counts = np.zeros(ncells + 1, dtype=np.int64)
+    for p in range(n):
+        ix = min(int((position[p, 0] - origin[0]) / cell_size), dims[0] - 1)
+        iy = min(int((position[p, 1] - origin[1]) / cell_size), ny - 1)
+        iz = min(int((position[p, 2] - origin[2]) / cell_size), nz - 1)
+        c = (ix * ny + iy) * nz + iz
+        particle_cell[p] = c
+        counts[c + 1] += 1
+    for c in range(ncells):
+        counts[c + 1] += counts[c]
+    cell_start = counts
+    fill = cell_start[:-1].copy()
+    cell_particles = np.empty(n, dtype=np.int64)
+    for p in range(n):
+        c = particle_cell[p]
+        cell_particles[fill[c]] = p
+        fill[c] += 1
+    return origin, dims, cell_start, cell_particles, particle_cell
+
+
+@njit(cache=True)
+def neighbour_pairs(position, cutoff):
+    """All pairs (i < j) with |x_i - x_j| < cutoff, found with the cell list (cells of edge
+    ``cutoff``). Returns an (M, 2) int64 array sorted by (i, j). Linear in N."""
+    n = position.shape[0]
+    origin, dims, cell_start, cell_particles, particle_cell = build_cell_list(position, cutoff)
+    ny = dims[1]
+    nz = dims[2]
+    cutoff_sq = cutoff * cutoff
+    counts = np.zeros(n, dtype=np.int64)
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    fill = np.zeros(n, dtype=np.int64)
+    pairs = np.empty((0, 2), dtype=np.int64)
+    for sweep in range(2):
+        if sweep == 1:
+            # second sweep writes into exactly sized storage
+            for i in range(n):
+                offsets[i + 1] = offsets[i] + counts[i]
+                fill[i] = offsets[i]
+            pairs = np.empty((offsets[n], 2), dtype=np.int64)
+        for i in range(n):
+            c = particle_cell[i]
+            ix = c // (ny * nz)
+            iy = (c // nz) % ny
+            iz = c % nz
+            for jx in range(max(ix - 1, 0), min(ix + 2, dims[0])):
+                for jy in range(max(iy - 1, 0), min(iy + 2, ny)):
+                    for jz in range(max(iz - 1, 0), min(iz + 2, nz)):
+                        cc = (jx * ny + jy) * nz + jz
+                        for s in range(cell_start[cc], cell_start[cc + 1]):
+                            j = cell_particles[s]
+                            if j <= i:
+                                continue
+                            dx = position[j, 0] - position[i, 0]
+                            dy = position[j, 1] - position[i, 1]
+                            dz = position[j, 2] - position[i, 2]
+                            if dx * dx + dy * dy + dz * dz < cutoff_sq:
+                                if sweep == 0:
+                                    counts[i] += 1
+                                else:
+                                    pairs[fill[i], 0] = i
+                                    pairs[fill[i], 1] = j
+                                    fill[i] += 1
+    for i in range(n):
+        # sort each particle's partners so the result is canonical
+        seg = pairs[offsets[i] : offsets[i + 1], 1]
+        seg.sort()
+    return pairs
+
+
+# --------------------------------------------------------------------------------------------
+# Contact law
+# --------------------------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def spring_dashpot_contact(
+    nx, ny, nz, overlap, vcx, vcy, vcz, xix, xiy, xiz, lever, kn, etan, kt, etat, friction, dt
+):
+    """One contact seen from particle i (physics.md 6).
+
+    n points from i to the partner; v_c is the contact-point velocity of i relative to the partner.
+    Returns the force on i (normal + tangential), the torque on i (lever n x F_t) and the updated
+    tangential spring xi. The normal force is clipped at zero (no attraction); the spring is
+    projected onto the tangent plane keeping its length, incremented by v_t dt, and reset to the
+    Coulomb limit when the trial force exceeds mu |F_n|."""
+    vn = vcx * nx + vcy * ny + vcz * nz
+    fn = kn * overlap + etan * vn
+    if fn < 0.0:
+        fn = 0.0
+    vtx = vcx - vn * nx
+    vty = vcy - vn * ny
+    vtz = vcz - vn * nz
+    # rotate the spring into the current tangent plane, keeping its length
+    xin = xix * nx + xiy * ny + xiz * nz
+    px = xix - xin * nx
+    py = xiy - xin * ny
+    pz = xiz - xin * nz
+    old_len_sq = xix * xix + xiy * xiy + xiz * xiz
+    new_len_sq = px * px + py * py + pz * pz
+    if new_len_sq > 0.0:
+        scale = math.sqrt(old_len_sq / new_len_sq)
+        px *= scale
+        py *= scale
+        pz *= scale
+    xix = px + vtx * dt
+    xiy = py + vty * dt
+    xiz = pz + vtz * dt
+    ftx = -kt * xix - etat * vtx
+    fty = -kt * xiy - etat * vty
+    ftz = -kt * xiz - etat * vtz
+    ft = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+    limit = friction * fn
+    if ft > limit:
+        s = limit / ft
+        ftx *= s
+        fty *= s
+        ftz *= s
+        xix = -(ftx + etat * vtx) / kt
+        xiy = -(fty + etat * vty) / kt
+        xiz = -(ftz + etat * vtz) / kt
+    fx = -fn * nx + ftx
+    fy = -fn * ny + fty
+    fz = -fn * nz + ftz
+    tx = lever * (ny * ftz - nz * fty)
+    ty = lever * (nz * ftx - nx * ftz)
+    tz = lever * (nx * fty - ny * ftx)
+    return fx, fy, fz, tx, ty, tz, xix, xiy, xiz
+
+
+@njit(cache=True, inline="always")
+def _find_spring(partner_old, spring_old, i, partner):
+    for s in range(partner_old.shape[1]):
+        q = partner_old[i, s]
+        if q == partner:
+            return spring_old[i, s, 0], spring_old[i, s, 1], spring_old[i, s, 2]
+        if q == EMPTY_SLOT:
+            break
+    return 0.0, 0.0, 0.0
+
+
+@njit(parallel=True, cache=True)
+def contact_forces_kernel(
+    position,
+    velocity,
+    angular_velocity,
+    radius,
+    normal_stiffness,
+    normal_damping_pair,
+    normal_damping_wall,
+    tangential_stiffness,
+    tangential_damping_pair,
+    tangential_damping_wall,
+    friction,
+    dt,
+    axis_x,
+    axis_y,
+    wall_radius,
+    z_floor,
+    z_ceiling,
+    cell_size,
+    partner_old,
+    spring_old,
+    partner_new,
+    spring_new,
+    contact_force,
+    contact_torque,
+    max_overlap,
+    slot_overflow,
+    contact_count,
+):
+    """Contact forces and torques on every particle (overwrites contact_force, contact_torque).
+
+    partner_old/spring_old: the history written by the previous call; partner_new/spring_new are
+    filled with the contacts that exist now (the caller swaps them afterwards). ``dt`` is the
+    sub-step used to increment the tangential springs (0 evaluates forces without advancing them).
+    max_overlap[i]: the largest overlap of particle i; slot_overflow[i]: contacts of i that found no
+    free slot (their spring restarts from zero next time; should stay 0); contact_count[i]: the
+    number of active contacts of i (pairs appear on both sides, walls once)."""
+    n = position.shape[0]
+    slots = partner_new.shape[1]
+    origin, dims, cell_start, cell_particles, particle_cell = build_cell_list(position, cell_size)
+    ny = dims[1]
+    nz = dims[2]
+    contact_distance = 2.0 * radius
+    contact_distance_sq = contact_distance * contact_distance
+    for k in prange(n):
+        # visit particles in cell order: neighbours' data are then close in memory and time
+        i = cell_particles[k]
+        xi0 = position[i, 0]
+        xi1 = position[i, 1]
+        xi2 = position[i, 2]
+        vi0 = velocity[i, 0]
+        vi1 = velocity[i, 1]
+        vi2 = velocity[i, 2]
+        wi0 = angular_velocity[i, 0]
+        wi1 = angular_velocity[i, 1]
+        wi2 = angular_velocity[i, 2]
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
+        used = 0
+        overflow = 0
+        deepest = 0.0
+        c = particle_cell[i]
+        ix = c // (ny * nz)
+        iy = (c // nz) % ny
+        iz = c % nz
+        for jx in range(max(ix - 1, 0), min(ix + 2, dims[0])):
+            for jy in range(max(iy - 1, 0), min(iy + 2, ny)):
+                base = (jx * ny + jy) * nz
+                for s in range(cell_start[base + max(iz - 1, 0)], cell_start[base + min(iz + 2, nz)]):
+                    # cells (jx, jy, iz-1..iz+1) are contiguous in the sorted list
+                    j = cell_particles[s]
+                    if j == i:
+                        continue
+                    dx = position[j, 0] - xi0
+                    dy = position[j, 1] - xi1
+                    dz = position[j, 2] - xi2
+                    dist_sq = dx * dx + dy * dy + dz * dz
+                    if dist_sq >= contact_distance_sq:
+                        continue
+                    dist = math.sqrt(dist_sq)
+                    overlap = contact_distance - dist
+                    nx_ = dx / dist
+                    ny_ = dy / dist
+                    nz_ = dz / dist
+                    # v_c = v_i - v_j + (r w_i + r w_j) x n  (physics.md 6)
+                    sx = radius * (wi0 + angular_velocity[j, 0])
+                    sy = radius * (wi1 + angular_velocity[j, 1])
+                    sz = radius * (wi2 + angular_velocity[j, 2])
+                    vcx = (vi0 - velocity[j, 0]) + (sy * nz_ - sz * ny_)
+                    vcy = (vi1 - velocity[j, 1]) + (sz * nx_ - sx * nz_)
+                    vcz = (vi2 - velocity[j, 2]) + (sx * ny_ - sy * nx_)
+                    sp0, sp1, sp2 = _find_spring(partner_old, spring_old, i, j)
+                    a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
+                        nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
+                        normal_stiffness, normal_damping_pair, tangential_stiffness,
+                        tangential_damping_pair, friction, dt,
+                    )
+                    fx += a0
+                    fy += a1
+                    fz += a2
+                    tx += b0
+                    ty += b1
+                    tz += b2
+                    if overlap > deepest:
+                        deepest = overlap
+                    if used < slots:
+                        partner_new[i, used] = j
+                        spring_new[i, used, 0] = sp0
+                        spring_new[i, used, 1] = sp1
+                        spring_new[i, used, 2] = sp2
+                        used += 1
+                    else:
+                        overflow += 1
+        # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
+        for wall in range(3):
+            if wall == 0:
+                ex = xi0 - axis_x
+                ey = xi1 - axis_y
+                rho = math.sqrt(ex * ex + ey * ey)
+                overlap = radius - (wall_radius - rho)
+                if overlap <= 0.0 or rho == 0.0:
+                    continue
+                nx_ = ex / rho
+                ny_ = ey / rho
+                nz_ = 0.0
+                code = WALL_CYLINDER
+            elif wall == 1:
+                overlap = radius - (xi2 - z_floor)
+                if overlap <= 0.0:
+                    continue
+                nx_ = 0.0
+                ny_ = 0.0
+                nz_ = -1.0
+                code = WALL_FLOOR
+            else:
+                overlap = radius - (z_ceiling - xi2)
+                if overlap <= 0.0:
+                    continue
+                nx_ = 0.0
+                ny_ = 0.0
+                nz_ = 1.0
+                code = WALL_CEILING
+            # v_c = v_i + r w_i x n
+            vcx = vi0 + radius * (wi1 * nz_ - wi2 * ny_)
+            vcy = vi1 + radius * (wi2 * nx_ - wi0 * nz_)
+            vcz = vi2 + radius * (wi0 * ny_ - wi1 * nx_)
+            sp0, sp1, sp2 = _find_spring(partner_old, spring_old, i, code)
+            a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
+                nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
+                normal_stiffness, normal_damping_wall, tangential_stiffness,
+                tangential_damping_wall, friction, dt,
+            )
+            fx += a0
+            fy += a1
+            fz += a2
+            tx += b0
+            ty += b1
+            tz += b2
+            if overlap > deepest:
+                deepest = overlap
+            if used < slots:
+                partner_new[i, used] = code
+                spring_new[i, used, 0] = sp0
+                spring_new[i, used, 1] = sp1
+                spring_new[i, used, 2] = sp2
+                used += 1
+            else:
+                overflow += 1
+        contact_count[i] = used + overflow
+        if used < slots:
+            partner_new[i, used] = EMPTY_SLOT
+        contact_force[i, 0] = fx
+        contact_force[i, 1] = fy
+        contact_force[i, 2] = fz
+        contact_torque[i, 0] = tx
+        contact_torque[i, 1] = ty
+        contact_torque[i, 2] = tz
+        max_overlap[i] = deepest
+        slot_overflow[i] = overflow

@@ -1,0 +1,363 @@
+"""Fluid-particle force closures of the paper's eq. 7 and eq. 8 (physics.md sections 4 and 5).
+
+Every closure is a small pure ``@njit`` function on scalars, named for its physics and citing its
+source, so a ``numba.cuda`` port can reuse it unchanged. ``fluid_particle_forces`` evaluates them
+for all particles at once (parallel over particles) and returns the three things the coupling
+needs (docs/architecture.md, "Particles as the coupling sees them"):
+
+(a) the non-contact force on each particle's equation of motion: V_p times the right-hand side of
+    eq. 7 without F_c, i.e. drag + lifts + rho_f (1 + C_M) Du/Dt + (1 - phi)(rho_p - rho_f) g;
+(b) the fluid-on-particle force F_h spread back onto the fluid (physics.md 3.4):
+    V_p [f_D + f_LS + f_LR + rho_f ((1 + C_M) Du/Dt - C_M dv_p/dt)], no gravity term, with
+    dv_p/dt from the previous fluid step;
+(c) the fluid torque of eq. 8, (rho_f/2) r_p^5 C_R |Omega| Omega.
+
+Lattice units throughout (dx = dt = 1). All kernels and their jitted callees live in this module
+(numba issue 1833: cross-module callees go stale in the on-disk cache).
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+# Drag forms of physics.md 4.1, selected by an integer code inside the kernel.
+DRAG_FORM_SUPERFICIAL_DI_FELICE = 0  # "DF": superficial slip and Re, (1-phi)^(2-beta)  [default, D]
+DRAG_FORM_PAPER_LITERAL = 1  # "paper": interstitial slip and Re, (1-phi)^(-beta)  [eq. 7 as printed]
+DRAG_FORM_MIXED = 2  # "mixed": interstitial Re, (1-phi)^(2-beta)
+DRAG_FORM_CODES = {
+    "DF": DRAG_FORM_SUPERFICIAL_DI_FELICE,
+    "paper": DRAG_FORM_PAPER_LITERAL,
+    "mixed": DRAG_FORM_MIXED,
+}
+
+# physics.md 3.2 [D]: (1 - phi) as a divisor or a power base is evaluated with phi <= 0.62.
+SOLIDS_FRACTION_CLIP = 0.62
+
+# Paper's drag regimes (Stokes / Schiller-Naumann / Newton), physics.md 4.1.
+STOKES_REGIME_END = 0.5
+NEWTON_REGIME_START = 1000.0
+NEWTON_DRAG_COEFFICIENT = 0.44
+
+# Saffman (1965) lift constant in Mei's (1992) coefficient form C_LS = 4.1126/sqrt(Re_S) f
+# (Sommerfeld 2000; OpenFOAM SaffmanMeiLiftForce.C). 4.1126 = 6.46 * 2/pi rounded as published.
+SAFFMAN_MEI_CONSTANT = 4.1126
+
+# Rotational drag: Rubinow & Keller (1961) up to Re_R = 32, Dennis, Singh & Ingham (1980) above.
+ROTATIONAL_STOKES_REGIME_END = 32.0
+
+
+# --------------------------------------------------------------------------------------------
+# Scalar closures
+# --------------------------------------------------------------------------------------------
+@njit(cache=True)
+def drag_coefficient(reynolds):
+    """C_D(Re) with the paper's three regimes: 24/Re (Re < 0.5), Schiller & Naumann (1933)
+    24/Re (1 + 0.15 Re^0.687) (0.5 <= Re < 1000), 0.44 (Re >= 1000). physics.md 4.1."""
+    if reynolds < STOKES_REGIME_END:
+        return 24.0 / reynolds
+    if reynolds < NEWTON_REGIME_START:
+        return 24.0 / reynolds * (1.0 + 0.15 * reynolds**0.687)
+    return NEWTON_DRAG_COEFFICIENT
+
+
+@njit(cache=True)
+def drag_coefficient_times_slip(slip_speed, radius, viscosity):
+    """C_D(Re) |du| with Re = 2 r_p |du|/nu, written as 12 nu/r_p (1 + ...) so that a particle at
+    rest relative to the fluid (Re = 0) needs no division by Re (physics.md 4.1)."""
+    reynolds = 2.0 * radius * slip_speed / viscosity
+    if reynolds < STOKES_REGIME_END:
+        return 12.0 * viscosity / radius
+    if reynolds < NEWTON_REGIME_START:
+        return 12.0 * viscosity / radius * (1.0 + 0.15 * reynolds**0.687)
+    return NEWTON_DRAG_COEFFICIENT * slip_speed
+
+
+@njit(cache=True)
+def hindrance_exponent(reynolds):
+    """Di Felice (1994) beta(Re) = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2 / 2), the squared Gaussian
+    form (the paper's eq. 6 lacks the square: physics.md 11.2). Re -> 0 gives 3.7."""
+    if reynolds <= 0.0:
+        return 3.7
+    a = 1.5 - math.log10(reynolds)
+    return 3.7 - 0.65 * math.exp(-0.5 * a * a)
+
+
+@njit(cache=True)
+def drag_factor_per_volume(slip_speed, solids_fraction, radius, viscosity, fluid_density, drag_form):
+    """K such that the drag per unit particle volume is f_D = K (u - v_p); physics.md 4.1.
+
+    ``solids_fraction`` must already be clipped (<= 0.62). With eps = 1 - phi:
+    - DF:    f_D = 3/(8 r) rho_f C_D(Re_s) eps^(2-beta(Re_s)) |du| du, U_s = eps |du|, so
+             K = 3/(8 r) rho_f [C_D |U_s|](U_s) eps^(1-beta(Re_s))  (no division by eps);
+    - paper: K = 3/(8 r) rho_f [C_D |du|](du) eps^(-beta(Re_p));
+    - mixed: K = 3/(8 r) rho_f [C_D |du|](du) eps^(2-beta(Re_p)).
+    """
+    porosity = 1.0 - solids_fraction
+    prefactor = 3.0 / (8.0 * radius) * fluid_density
+    if drag_form == DRAG_FORM_SUPERFICIAL_DI_FELICE:
+        superficial_slip = porosity * slip_speed
+        reynolds = 2.0 * radius * superficial_slip / viscosity
+        beta = hindrance_exponent(reynolds)
+        return prefactor * drag_coefficient_times_slip(superficial_slip, radius, viscosity) * porosity ** (1.0 - beta)
+    reynolds = 2.0 * radius * slip_speed / viscosity
+    beta = hindrance_exponent(reynolds)
+    cd_slip = drag_coefficient_times_slip(slip_speed, radius, viscosity)
+    if drag_form == DRAG_FORM_PAPER_LITERAL:
+        return prefactor * cd_slip * porosity ** (-beta)
+    return prefactor * cd_slip * porosity ** (2.0 - beta)
+
+
+@njit(cache=True)
+def mei_lift_correction(particle_reynolds, shear_reynolds):
+    """Mei (1992) correction f of Saffman's lift, beta* = Re_S/(2 Re_p) (Sommerfeld 2000):
+    f = (1 - 0.3314 sqrt(beta*)) exp(-Re_p/10) + 0.3314 sqrt(beta*)   for Re_p <= 40,
+    f = 0.0524 sqrt(beta* Re_p)                                       for Re_p > 40,
+    fitted up to Re_p ~ 100; beyond, extrapolated and capped at 1 [D] (physics.md 4.2)."""
+    beta_star = shear_reynolds / (2.0 * particle_reynolds)
+    if particle_reynolds <= 40.0:
+        a = 0.3314 * math.sqrt(beta_star)
+        return (1.0 - a) * math.exp(-particle_reynolds / 10.0) + a
+    return min(1.0, 0.0524 * math.sqrt(beta_star * particle_reynolds))
+
+
+@njit(cache=True)
+def saffman_mei_lift_coefficient(particle_reynolds, shear_reynolds):
+    """C_LS = 4.1126/sqrt(Re_S) f(Re_p, Re_S), Re_S = d^2 |curl u|/nu (physics.md 4.2)."""
+    return SAFFMAN_MEI_CONSTANT / math.sqrt(shear_reynolds) * mei_lift_correction(particle_reynolds, shear_reynolds)
+
+
+@njit(cache=True)
+def oesterle_bui_dinh_lift_coefficient(particle_reynolds, rotation_reynolds):
+    """C_LR = 0.45 + (Re_R/Re_p - 0.45) exp(-0.05684 Re_R^0.4 Re_p^0.3), Oesterle & Bui Dinh (1998)
+    as in Sommerfeld (2000); tends to the Rubinow-Keller value Re_R/Re_p as Re -> 0 (physics.md 4.3)."""
+    return 0.45 + (rotation_reynolds / particle_reynolds - 0.45) * math.exp(
+        -0.05684 * rotation_reynolds**0.4 * particle_reynolds**0.3
+    )
+
+
+@njit(cache=True)
+def rotational_drag_coefficient(rotation_reynolds):
+    """C_R = 64 pi/Re_R (Re_R <= 32, Rubinow & Keller 1961), 12.9/sqrt(Re_R) + 128.4/Re_R above
+    (Dennis, Singh & Ingham 1980); physics.md 5."""
+    if rotation_reynolds <= ROTATIONAL_STOKES_REGIME_END:
+        return 64.0 * math.pi / rotation_reynolds
+    return 12.9 / math.sqrt(rotation_reynolds) + 128.4 / rotation_reynolds
+
+
+@njit(cache=True)
+def rotational_drag_coefficient_times_rotation(relative_rotation, radius, viscosity):
+    """C_R |Omega|, with Re_R = d^2 |Omega|/nu, written as 64 pi nu/d^2 in the Stokes regime so
+    Omega = 0 needs no division (physics.md 5)."""
+    diameter_sq = 4.0 * radius * radius
+    rotation_reynolds = diameter_sq * relative_rotation / viscosity
+    if rotation_reynolds <= ROTATIONAL_STOKES_REGIME_END:
+        return 64.0 * math.pi * viscosity / diameter_sq
+    return (12.9 / math.sqrt(rotation_reynolds) + 128.4 / rotation_reynolds) * relative_rotation
+
+
+# --------------------------------------------------------------------------------------------
+# Per-particle kernel
+# --------------------------------------------------------------------------------------------
+@njit(parallel=True, cache=True)
+def fluid_particle_forces_kernel(
+    fluid_velocity,
+    fluid_vorticity,
+    fluid_material_acceleration,
+    solids_fraction,
+    particle_velocity,
+    particle_angular_velocity,
+    previous_acceleration,
+    radius,
+    particle_density,
+    fluid_density,
+    viscosity,
+    added_mass_coefficient,
+    gravity_x,
+    gravity_y,
+    gravity_z,
+    drag_form,
+    use_drag,
+    use_shear_lift,
+    use_rotation_lift,
+    use_added_mass,
+    use_stress_gradient,
+    use_gravity,
+    use_rotational_drag,
+    particle_force,
+    fluid_force_on_particle,
+    fluid_torque,
+):
+    """Fill (a) particle_force, (b) fluid_force_on_particle, (c) fluid_torque (all (N, 3));
+    return the number of particles whose solids fraction was clipped at 0.62.
+
+    The added-mass switch sets C_M to 0 here; the caller must use the same C_M in the particle's
+    virtual mass (ParticleParameters does). The stress-gradient switch drops the rho_f Du/Dt part
+    of rho_f (1 + C_M) Du/Dt (paper eq. 7: the "1" is the fluid's own acceleration, i.e. the
+    pressure and viscous stress gradient acting on the displaced volume).
+    """
+    n = particle_velocity.shape[0]
+    volume = 4.0 / 3.0 * math.pi * radius**3
+    diameter = 2.0 * radius
+    c_m = added_mass_coefficient if use_added_mass else 0.0
+    stress = 1.0 if use_stress_gradient else 0.0
+    lift_shear_prefactor = 0.75 * fluid_density
+    lift_rotation_prefactor = 3.0 / (8.0 * radius) * fluid_density
+    torque_prefactor = 0.5 * fluid_density * radius**5
+    buoyant_density = particle_density - fluid_density
+    n_clipped = 0
+    for p in prange(n):
+        phi = solids_fraction[p]
+        if phi > SOLIDS_FRACTION_CLIP:
+            phi = SOLIDS_FRACTION_CLIP
+            n_clipped += 1
+        if phi < 0.0:
+            phi = 0.0
+        dux = fluid_velocity[p, 0] - particle_velocity[p, 0]
+        duy = fluid_velocity[p, 1] - particle_velocity[p, 1]
+        duz = fluid_velocity[p, 2] - particle_velocity[p, 2]
+        slip = math.sqrt(dux * dux + duy * duy + duz * duz)
+        wx = fluid_vorticity[p, 0]
+        wy = fluid_vorticity[p, 1]
+        wz = fluid_vorticity[p, 2]
+        # physics.md 4.3 / 11.3: relative rotation uses half the vorticity.
+        ox = 0.5 * wx - particle_angular_velocity[p, 0]
+        oy = 0.5 * wy - particle_angular_velocity[p, 1]
+        oz = 0.5 * wz - particle_angular_velocity[p, 2]
+        rotation = math.sqrt(ox * ox + oy * oy + oz * oz)
+
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        if use_drag:
+            k = drag_factor_per_volume(slip, phi, radius, viscosity, fluid_density, drag_form)
+            fx += k * dux
+            fy += k * duy
+            fz += k * duz
+        particle_reynolds = diameter * slip / viscosity
+        if use_shear_lift:
+            vorticity = math.sqrt(wx * wx + wy * wy + wz * wz)
+            if slip > 0.0 and vorticity > 0.0:
+                shear_reynolds = diameter * diameter * vorticity / viscosity
+                c = lift_shear_prefactor * saffman_mei_lift_coefficient(particle_reynolds, shear_reynolds)
+                fx += c * (duy * wz - duz * wy)
+                fy += c * (duz * wx - dux * wz)
+                fz += c * (dux * wy - duy * wx)
+        if use_rotation_lift:
+            if slip > 0.0 and rotation > 0.0:
+                rotation_reynolds = diameter * diameter * rotation / viscosity
+                c = (
+                    lift_rotation_prefactor
+                    * oesterle_bui_dinh_lift_coefficient(particle_reynolds, rotation_reynolds)
+                    * slip
+                    / rotation
+                )
+                fx += c * (oy * duz - oz * duy)
+                fy += c * (oz * dux - ox * duz)
+                fz += c * (ox * duy - oy * dux)
+        # Fluid acceleration terms of eq. 7 (added mass + stress gradient).
+        acc = fluid_density * (stress + c_m)
+        fx += acc * fluid_material_acceleration[p, 0]
+        fy += acc * fluid_material_acceleration[p, 1]
+        fz += acc * fluid_material_acceleration[p, 2]
+        # F_h (physics.md 3.4): the same interaction terms minus the added-mass reaction
+        # rho_f C_M dv_p/dt (from the previous step), and no gravity.
+        reaction = fluid_density * c_m
+        fluid_force_on_particle[p, 0] = volume * (fx - reaction * previous_acceleration[p, 0])
+        fluid_force_on_particle[p, 1] = volume * (fy - reaction * previous_acceleration[p, 1])
+        fluid_force_on_particle[p, 2] = volume * (fz - reaction * previous_acceleration[p, 2])
+        if use_gravity:
+            # (rho_p - rho_bar) g = (1 - phi)(rho_p - rho_f) g: buoyancy plus the mean pressure
+            # gradient that holds the bed up (physics.md 4); no separate -V grad p.
+            w = (1.0 - phi) * buoyant_density
+            fx += w * gravity_x
+            fy += w * gravity_y
+            fz += w * gravity_z
+        particle_force[p, 0] = volume * fx
+        particle_force[p, 1] = volume * fy
+        particle_force[p, 2] = volume * fz
+        if use_rotational_drag:
+            c = torque_prefactor * rotational_drag_coefficient_times_rotation(rotation, radius, viscosity)
+            fluid_torque[p, 0] = c * ox
+            fluid_torque[p, 1] = c * oy
+            fluid_torque[p, 2] = c * oz
+        else:
+            fluid_torque[p, 0] = 0.0
+            fluid_torque[p, 1] = 0.0
+            fluid_torque[p, 2] = 0.0
+    return n_clipped
+
+
+class FluidParticleForces(NamedTuple):
+    """Result of ``fluid_particle_forces``; arrays (N, 3) in lattice units."""
+
+    particle_force: np.ndarray  # (a) eq. 7 right-hand side times V_p, without contacts
+    fluid_force_on_particle: np.ndarray  # (b) F_h for back-coupling (physics.md 3.4)
+    fluid_torque: np.ndarray  # (c) eq. 8 fluid torque
+    n_clipped: int  # particles whose phi was clipped at 0.62
+
+
+def _as_particle_vectors(name, array, n):
+    a = np.ascontiguousarray(array, dtype=np.float64)
+    if a.shape != (n, 3):
+        raise ValueError(f"{name} must have shape ({n}, 3), got {a.shape}")
+    return a
+
+
+def fluid_particle_forces(
+    state,
+    params,
+    fluid_velocity,
+    fluid_vorticity,
+    fluid_material_acceleration,
+    solids_fraction,
+    out=None,
+):
+    """Fluid forces on every particle (physics.md 3.4, 4, 5; paper eq. 7 and 8).
+
+    state: a ``ParticleState`` (uses velocity, angular_velocity, previous_acceleration);
+    params: a ``ParticleParameters``;
+    fluid_velocity, fluid_vorticity (curl u, not half of it), fluid_material_acceleration (Du/Dt):
+    (N, 3) arrays interpolated at the particle centres; solids_fraction: (N,) phi_p.
+    out: optional ``FluidParticleForces`` whose arrays are overwritten (avoids allocation).
+    """
+    n = state.velocity.shape[0]
+    u = _as_particle_vectors("fluid_velocity", fluid_velocity, n)
+    w = _as_particle_vectors("fluid_vorticity", fluid_vorticity, n)
+    a = _as_particle_vectors("fluid_material_acceleration", fluid_material_acceleration, n)
+    phi = np.ascontiguousarray(solids_fraction, dtype=np.float64)
+    if phi.shape != (n,):
+        raise ValueError(f"solids_fraction must have shape ({n},), got {phi.shape}")
+    if out is None:
+        out = FluidParticleForces(np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), 0)
+    g = params.gravity_acceleration
+    n_clipped = fluid_particle_forces_kernel(
+        u,
+        w,
+        a,
+        phi,
+        state.velocity,
+        state.angular_velocity,
+        state.previous_acceleration,
+        params.radius,
+        params.particle_density,
+        params.fluid_density,
+        params.viscosity,
+        params.added_mass_coefficient,
+        float(g[0]),
+        float(g[1]),
+        float(g[2]),
+        DRAG_FORM_CODES[params.drag_form],
+        params.drag,
+        params.shear_lift,
+        params.rotation_lift,
+        params.added_mass,
+        params.stress_gradient,
+        params.gravity,
+        params.rotational_drag,
+        out.particle_force,
+        out.fluid_force_on_particle,
+        out.fluid_torque,
+    )
+    return out._replace(n_clipped=int(n_clipped))

@@ -1,0 +1,355 @@
+"""Particle state, parameters and the DEM sub-stepping integrator (physics.md 4, 5, 6).
+
+``advance_particles`` runs N_sub DEM sub-steps over one fluid step (dt = 1) with the fluid forces
+frozen and the contacts recomputed every sub-step (physics.md 3.6 step 6):
+
+    per sub-step (dt_s = 1/N_sub), kick-drift-kick velocity Verlet for x and v:
+        v <- v + dt_s/2 (F_ext + F_c)/m          (F_c from the previous evaluation)
+        x <- x + dt_s v
+        F_c, T_c <- contacts(x, v, omega)        (tangential springs advanced by dt_s)
+        v <- v + dt_s/2 (F_ext + F_c)/m
+        omega <- omega + dt_s (T_ext + T_c)/I    (explicit)
+
+m is the virtual mass m* = (rho_p + C_M rho_f) V_p of eq. 7's left-hand side (physics.md 6 [D]),
+or the dry mass rho_p V_p with ``mass_model="dry"`` (verification tests of section 10.15-16).
+I = (2/5) rho_p V_p r_p^2 in both cases: there is no added rotational inertia (physics.md 5).
+
+The Python function only sequences jitted kernels; the kernels of this module call no jitted
+function of another module (numba issue 1833, cache staleness).
+"""
+
+import dataclasses
+import logging
+import math
+import warnings
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+from . import collisions
+from .forces import DRAG_FORM_CODES
+
+logger = logging.getLogger(__name__)
+
+# physics.md 6: a contact must be resolved by at least 10 sub-steps (error), 20 is prudent (warning).
+MIN_STEPS_PER_CONTACT = 10
+WARN_STEPS_PER_CONTACT = 20
+# physics.md 6: overlaps above 5 % of the radius are logged.
+OVERLAP_WARNING_RATIO = 0.05
+# Van der Hoef et al. (2006) tangential parameters [D]: k_t = 2/7 k_n, eta_t = 2/7 eta_n.
+TANGENTIAL_RATIO = 2.0 / 7.0
+
+
+def _positive(name, value):
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class ParticleParameters:
+    """Monodisperse bead properties and model switches, in lattice units (dx = dt = 1).
+
+    Defaults are the paper's case (physics.md 8, Table 1). Switches turn single forces off so
+    their effect can be studied: drag, shear_lift (Saffman-Mei), rotation_lift (Oesterle-Bui
+    Dinh), added_mass (C_M terms, also in the virtual mass), stress_gradient (the rho_f Du/Dt
+    term), gravity (the (1 - phi)(rho_p - rho_f) g term), rotational_drag (eq. 8 torque).
+    drag_form: "DF" (default), "paper" or "mixed" (physics.md 4.1).
+    mass_model: "virtual" (m* = (rho_p + C_M rho_f) V_p in the DEM equation and in m_eff) or
+    "dry" (rho_p V_p; for collision verification without fluid).
+    """
+
+    radius: float = 0.258
+    particle_density: float = 20.32
+    fluid_density: float = 8.0
+    viscosity: float = 9.985e-6
+    normal_stiffness: float = 0.0516
+    restitution: float = 0.97
+    friction: float = 0.3
+    added_mass_coefficient: float = 0.5
+    gravity_acceleration: tuple = (0.0, 0.0, -5.695e-5)
+    drag: bool = True
+    shear_lift: bool = True
+    rotation_lift: bool = True
+    added_mass: bool = True
+    stress_gradient: bool = True
+    gravity: bool = True
+    rotational_drag: bool = True
+    drag_form: str = "DF"
+    mass_model: str = "virtual"
+    dem_substeps: int = 10
+
+    def __post_init__(self):
+        _positive("radius", self.radius)
+        _positive("particle_density", self.particle_density)
+        _positive("fluid_density", self.fluid_density)
+        _positive("viscosity", self.viscosity)
+        _positive("normal_stiffness", self.normal_stiffness)
+        if not (isinstance(self.restitution, (int, float)) and 0.0 < self.restitution <= 1.0):
+            raise ValueError(f"restitution must be in (0, 1], got {self.restitution!r}")
+        if not (isinstance(self.friction, (int, float)) and math.isfinite(self.friction) and self.friction >= 0):
+            raise ValueError(f"friction must be >= 0, got {self.friction!r}")
+        if not (math.isfinite(self.added_mass_coefficient) and self.added_mass_coefficient >= 0):
+            raise ValueError(f"added_mass_coefficient must be >= 0, got {self.added_mass_coefficient!r}")
+        g = tuple(float(x) for x in self.gravity_acceleration)
+        if len(g) != 3 or not all(math.isfinite(x) for x in g):
+            raise ValueError(f"gravity_acceleration must be 3 finite numbers, got {self.gravity_acceleration!r}")
+        object.__setattr__(self, "gravity_acceleration", g)
+        if self.drag_form not in DRAG_FORM_CODES:
+            raise ValueError(f"drag_form must be one of {sorted(DRAG_FORM_CODES)}, got {self.drag_form!r}")
+        if self.mass_model not in ("virtual", "dry"):
+            raise ValueError(f"mass_model must be 'virtual' or 'dry', got {self.mass_model!r}")
+        check_contact_resolution(self, self.dem_substeps)
+
+    # ---- derived quantities -------------------------------------------------------------
+    @property
+    def volume(self):
+        return 4.0 / 3.0 * math.pi * self.radius**3
+
+    @property
+    def dry_mass(self):
+        return self.particle_density * self.volume
+
+    @property
+    def effective_added_mass_coefficient(self):
+        """C_M as used everywhere (0 when the added-mass switch is off)."""
+        return self.added_mass_coefficient if self.added_mass else 0.0
+
+    @property
+    def dem_mass(self):
+        """Mass in the DEM equation and in m_eff: virtual (eq. 7 left-hand side) or dry."""
+        if self.mass_model == "dry":
+            return self.dry_mass
+        return (self.particle_density + self.effective_added_mass_coefficient * self.fluid_density) * self.volume
+
+    @property
+    def moment_of_inertia(self):
+        """I = (2/5) m_p r_p^2 with the dry mass (no added rotational inertia, physics.md 5)."""
+        return 0.4 * self.dry_mass * self.radius**2
+
+    @property
+    def tangential_stiffness(self):
+        return TANGENTIAL_RATIO * self.normal_stiffness
+
+    @property
+    def normal_damping_pair(self):
+        return collisions.normal_damping(self.restitution, 0.5 * self.dem_mass, self.normal_stiffness)
+
+    @property
+    def normal_damping_wall(self):
+        return collisions.normal_damping(self.restitution, self.dem_mass, self.normal_stiffness)
+
+    @property
+    def tangential_damping_pair(self):
+        # m_t = 2/7 m_eff and k_t = 2/7 k_n with e_t = e give eta_t = 2/7 eta_n (physics.md 6)
+        return TANGENTIAL_RATIO * self.normal_damping_pair
+
+    @property
+    def tangential_damping_wall(self):
+        return TANGENTIAL_RATIO * self.normal_damping_wall
+
+    @property
+    def contact_time_pair(self):
+        """Particle-particle contact time in fluid steps (11.8 dry, 12.9 virtual; physics.md 6)."""
+        return collisions.contact_time(0.5 * self.dem_mass, self.normal_stiffness, self.normal_damping_pair)
+
+    @property
+    def contact_time_wall(self):
+        """Particle-wall contact time in fluid steps (16.7 dry, 18.3 virtual)."""
+        return collisions.contact_time(self.dem_mass, self.normal_stiffness, self.normal_damping_wall)
+
+
+def check_contact_resolution(params, n_sub):
+    """ValueError if a contact lasts fewer than 10 sub-steps, a warning under 20 (physics.md 6)."""
+    if not (isinstance(n_sub, (int, np.integer)) and n_sub >= 1):
+        raise ValueError(f"dem_substeps must be an integer >= 1, got {n_sub!r}")
+    steps = params.contact_time_pair * n_sub
+    if steps < MIN_STEPS_PER_CONTACT:
+        raise ValueError(
+            f"dem_substeps = {n_sub} resolves a contact (t_c = {params.contact_time_pair:.3g} steps) "
+            f"in {steps:.3g} sub-steps; the limit is t_c/dt_sub >= {MIN_STEPS_PER_CONTACT}"
+        )
+    if steps < WARN_STEPS_PER_CONTACT:
+        warnings.warn(
+            f"dem_substeps = {n_sub} resolves a contact in only {steps:.3g} sub-steps "
+            f"(t_c/dt_sub < {WARN_STEPS_PER_CONTACT}); restitution will be inaccurate",
+            stacklevel=3,
+        )
+
+
+class ParticleState:
+    """Structure of arrays for N beads, lattice units and coordinates.
+
+    position, velocity, angular_velocity: (N, 3).
+    previous_acceleration: (N, 3) dv/dt over the last fluid step (for the added-mass reaction in
+    F_h, physics.md 3.4).
+    contact_force, contact_torque: (N, 3) from the last contact evaluation.
+    contact_partner (N, S) int64 and contact_spring (N, S, 3): the tangential history, one slot per
+    active contact keyed by partner id (walls: collisions.WALL_*), terminated by EMPTY_SLOT.
+    """
+
+    def __init__(self, position, velocity=None, angular_velocity=None):
+        position = np.array(position, dtype=np.float64, order="C")
+        if position.ndim != 2 or position.shape[1] != 3:
+            raise ValueError(f"position must have shape (N, 3), got {position.shape}")
+        n = position.shape[0]
+        self.position = position
+        self.velocity = self._vectors("velocity", velocity, n)
+        self.angular_velocity = self._vectors("angular_velocity", angular_velocity, n)
+        self.previous_acceleration = np.zeros((n, 3))
+        self.contact_force = np.zeros((n, 3))
+        self.contact_torque = np.zeros((n, 3))
+        s = collisions.CONTACT_SLOTS
+        self.contact_partner = np.full((n, s), collisions.EMPTY_SLOT, dtype=np.int64)
+        self.contact_spring = np.zeros((n, s, 3))
+        # second history buffer (double buffering, see collisions.py)
+        self._partner_scratch = np.full((n, s), collisions.EMPTY_SLOT, dtype=np.int64)
+        self._spring_scratch = np.zeros((n, s, 3))
+        self._max_overlap = np.zeros(n)
+        self._slot_overflow = np.zeros(n, dtype=np.int64)
+        self._contact_count = np.zeros(n, dtype=np.int64)
+        # contact_force must be evaluated at the current positions before the first kick
+        self.contact_forces_current = False
+
+    @staticmethod
+    def _vectors(name, value, n):
+        if value is None:
+            return np.zeros((n, 3))
+        a = np.array(value, dtype=np.float64, order="C")
+        if a.shape != (n, 3):
+            raise ValueError(f"{name} must have shape ({n}, 3), got {a.shape}")
+        return a
+
+    @property
+    def n(self):
+        return self.position.shape[0]
+
+    def mark_moved(self):
+        """Call after changing position/velocity by hand: contact forces are re-evaluated."""
+        self.contact_forces_current = False
+
+    def contacts(self):
+        """Active contacts as a set of (i, partner) (partner < 0: a wall), from the history."""
+        out = set()
+        for i, row in enumerate(self.contact_partner):
+            for q in row:
+                if q == collisions.EMPTY_SLOT:
+                    break
+                out.add((i, int(q)))
+        return out
+
+
+class ContactDiagnostics(NamedTuple):
+    max_overlap_ratio: float  # largest overlap / r_p over the sub-steps
+    slot_overflow: int  # contacts that found no history slot (should be 0)
+    n_contacts: int  # active contacts at the last sub-step (pairs counted from both sides)
+
+
+@njit(parallel=True, cache=True)
+def half_kick_and_drift(position, velocity, external_force, contact_force, inverse_mass, dt):
+    """v += dt/2 (F_ext + F_c)/m; x += dt v."""
+    for i in prange(position.shape[0]):
+        for d in range(3):
+            v = velocity[i, d] + 0.5 * dt * inverse_mass * (external_force[i, d] + contact_force[i, d])
+            velocity[i, d] = v
+            position[i, d] += dt * v
+
+
+@njit(parallel=True, cache=True)
+def half_kick_and_spin(
+    velocity, angular_velocity, external_force, contact_force, external_torque, contact_torque,
+    inverse_mass, inverse_inertia, dt,
+):
+    """v += dt/2 (F_ext + F_c)/m; omega += dt (T_ext + T_c)/I (explicit, physics.md 6)."""
+    for i in prange(velocity.shape[0]):
+        for d in range(3):
+            velocity[i, d] += 0.5 * dt * inverse_mass * (external_force[i, d] + contact_force[i, d])
+            angular_velocity[i, d] += dt * inverse_inertia * (external_torque[i, d] + contact_torque[i, d])
+
+
+def _evaluate_contacts(state, params, walls, dt):
+    collisions.contact_forces_kernel(
+        state.position,
+        state.velocity,
+        state.angular_velocity,
+        params.radius,
+        params.normal_stiffness,
+        params.normal_damping_pair,
+        params.normal_damping_wall,
+        params.tangential_stiffness,
+        params.tangential_damping_pair,
+        params.tangential_damping_wall,
+        params.friction,
+        dt,
+        float(walls.axis_x),
+        float(walls.axis_y),
+        float(walls.radius),
+        float(walls.z_floor),
+        float(walls.z_ceiling),
+        2.0 * params.radius,
+        state.contact_partner,
+        state.contact_spring,
+        state._partner_scratch,
+        state._spring_scratch,
+        state.contact_force,
+        state.contact_torque,
+        state._max_overlap,
+        state._slot_overflow,
+        state._contact_count,
+    )
+    state.contact_partner, state._partner_scratch = state._partner_scratch, state.contact_partner
+    state.contact_spring, state._spring_scratch = state._spring_scratch, state.contact_spring
+
+
+def _force_array(name, value, n):
+    if value is None:
+        return np.zeros((n, 3))
+    a = np.ascontiguousarray(value, dtype=np.float64)
+    if a.shape != (n, 3):
+        raise ValueError(f"{name} must have shape ({n}, 3), got {a.shape}")
+    return a
+
+
+def advance_particles(state, params, walls, external_force, external_torque=None, n_sub=None):
+    """Advance the beads over one fluid step (dt = 1) in ``n_sub`` DEM sub-steps.
+
+    external_force, external_torque: (N, 3) non-contact force and torque, frozen over the step
+    (from ``forces.fluid_particle_forces``: particle_force and fluid_torque). ``None`` = zero.
+    walls: ``collisions.PipeWalls``. n_sub: defaults to params.dem_substeps.
+    Updates state in place (position, velocity, angular_velocity, contact history, contact force,
+    previous_acceleration = (v_end - v_start)/1) and returns ``ContactDiagnostics``.
+    """
+    if n_sub is None:
+        n_sub = params.dem_substeps
+    elif n_sub != params.dem_substeps:
+        check_contact_resolution(params, n_sub)
+    n = state.n
+    f_ext = _force_array("external_force", external_force, n)
+    t_ext = _force_array("external_torque", external_torque, n)
+    dt = 1.0 / n_sub
+    inverse_mass = 1.0 / params.dem_mass
+    inverse_inertia = 1.0 / params.moment_of_inertia
+    if not state.contact_forces_current:
+        # forces at the current positions, springs not advanced (dt = 0)
+        _evaluate_contacts(state, params, walls, 0.0)
+        state.contact_forces_current = True
+    v_start = state.velocity.copy()
+    deepest = 0.0
+    overflow = 0
+    n_contacts = 0
+    for _ in range(n_sub):
+        half_kick_and_drift(state.position, state.velocity, f_ext, state.contact_force, inverse_mass, dt)
+        _evaluate_contacts(state, params, walls, dt)
+        half_kick_and_spin(
+            state.velocity, state.angular_velocity, f_ext, state.contact_force, t_ext,
+            state.contact_torque, inverse_mass, inverse_inertia, dt,
+        )
+        if n:
+            deepest = max(deepest, float(state._max_overlap.max()))
+            overflow += int(state._slot_overflow.sum())
+    n_contacts = int(state._contact_count.sum()) if n else 0
+    np.subtract(state.velocity, v_start, out=state.previous_acceleration)
+    ratio = deepest / params.radius
+    if ratio > OVERLAP_WARNING_RATIO:
+        logger.warning("particle overlap reached %.3g of the radius (> %.2g)", ratio, OVERLAP_WARNING_RATIO)
+    return ContactDiagnostics(ratio, overflow, int(n_contacts))
