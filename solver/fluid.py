@@ -1,0 +1,803 @@
+"""LES lattice-Boltzmann fluid: the fused pull-stream + collide kernel and ``FluidSolver``.
+
+Model (physics.md 1.2-1.4, 2, 7.2, 7.3):
+
+* populations ``f`` of shape (Q, nx, ny, nz), C-order, z contiguous; post-collision values are
+  stored, and one step gathers them from x - c_i (half-way bounce-back where the source node is
+  solid), applies the open-end closures, collides and writes the new post-collision values to a
+  second array (A-B scheme, one read and one write of every population per step);
+* collision: regularized BGK (Latt & Chopard 2006) written with the lattice's fourth-moment
+  constant lambda, Guo forcing with the first-order non-equilibrium term kept (momentum gain is
+  exactly F per step, physics.md 1.3 step 3), mass source S^m = f_phi f^eq(1, u) (physics.md 3.1);
+  default "hybrid": the second-order non-equilibrium is blended with the finite-difference
+  stress from the previous step's velocity (sigma = 0.99; physics.md 7.2), which removes the
+  grid-scale transverse noise the plain regularized scheme grows at tau_0 - 1/2 = 3e-5;
+* Smagorinsky LES with the local stress, tau_eff from the closed-form quadratic (physics.md 2);
+* inlet forcing plane F = 2 rho (u_in - u*) (physics.md 7.2), layer 0 closed by non-equilibrium
+  extrapolation with the *bare* momentum of layer 1, outlet anchored at rho_0 by
+  non-equilibrium extrapolation (physics.md 7.3), or the paper's literal zero-gradient copies.
+
+Performance layout: ``parallel=True`` over chunks of (i, j) columns, one chunk per thread; every
+column is processed in z blocks of ``BLOCK`` nodes through one thread-local scratch array of
+constant shape. Gathering each population's z-run into the scratch is a contiguous copy, and the
+collision loop then reads and writes only the scratch, whose strides LLVM knows at compile time:
+that is what lets it vectorize the collision (a direct pull kernel on the (Q, nx, ny, nz) arrays
+is refused with "too many memory checks needed", conventions.md). Fully solid columns are skipped.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from .lattice import MOVING_VELOCITIES, Lattice, get_lattice
+
+__all__ = ["FluidSolver", "COLLISIONS", "fused_step"]
+
+COLLISIONS = ("hybrid", "regularized", "bgk")
+
+# z nodes per block; scratch rows (see the R_* indices). 56 rows x 32 nodes x 8 bytes = 14 KiB,
+# well inside the 32 KiB L1 of this machine's cores.
+BLOCK = 32
+R_FIN = 0  # 19 rows: gathered (post-streaming) populations; row 0 = rest (zero on FCHC18)
+R_FOUT = 19  # 19 rows: post-collision populations
+R_FX, R_FY, R_FZ = 38, 39, 40  # user force density
+R_PHI = 41  # mass source f_phi
+R_GAIN = 42  # 1 on the inlet forcing plane, 0 elsewhere
+R_UIN = 43  # inlet target velocity (z component)
+R_SXX, R_SYY, R_SZZ, R_SXY, R_SXZ, R_SYZ = 44, 45, 46, 47, 48, 49  # finite-difference strain
+R_RHO, R_UX, R_UY, R_UZ, R_NUT = 50, 51, 52, 53, 54
+R_FLUID = 55  # 1 on fluid nodes of the block, 0 on solids
+NROWS = 56
+
+# Scalar parameters travel in one array of the population dtype, so a float32 run does not
+# promote to float64 through Python-float literals.
+(P_ONE, P_HALF, P_TWO, P_ZERO, P_CS2, P_INV_CS2, P_INV_LAM, P_INV_2LAM, P_EQ_ISO, P_KAPPA,
+ P_TAU0, P_SMAG, P_SIGMA, P_BGK, P_W0, P_WA, P_WD, P_RHO0, P_RAMP, P_RHO_OUT) = range(20)
+NPARAMS = 20
+
+CLOSURE_EXTRAPOLATION = 0
+CLOSURE_ZERO_GRADIENT = 1
+
+_FASTMATH = {"nsz", "arcp", "contract", "reassoc"}  # no nnan/ninf: NaN must stay visible
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _gather_one(f_src, solid, column_class, wall_u, has_wall_u, c, w, opp, q, i, j, k, pflags, prm):
+    """Post-streaming population q at node (i, j, k): pull from (i, j, k) - c_q, half-way
+    bounce-back f_q = f*_opp(q)(x) (+ 2 w rho0 c.u_w / c_s^2 for a moving wall) where the source
+    is solid or outside a non-periodic axis. Scalar; used at block edges and for the closures."""
+    nx, ny, nz = solid.shape
+    si = i - c[q, 0]
+    sj = j - c[q, 1]
+    sk = k - c[q, 2]
+    inside = True
+    if si < 0 or si >= nx:
+        if pflags[0]:
+            si = si % nx
+        else:
+            inside = False
+    if sj < 0 or sj >= ny:
+        if pflags[1]:
+            sj = sj % ny
+        else:
+            inside = False
+    if sk < 0 or sk >= nz:
+        if pflags[2]:
+            sk = sk % nz
+        else:
+            inside = False
+    if inside and not solid[si, sj, sk]:
+        return f_src[q, si, sj, sk]
+    value = f_src[opp[q], i, j, k]
+    if inside and has_wall_u and column_class[si, sj] != 0:
+        cu = c[q, 0] * wall_u[0, si, sj] + c[q, 1] * wall_u[1, si, sj] + c[q, 2] * wall_u[2, si, sj]
+        value += prm[P_TWO] * w[q] * prm[P_RHO0] * cu * prm[P_INV_CS2]
+    return value
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _equilibrium(q, rho, ux, uy, uz, c, w, prm):
+    """f_q^eq(rho, u) = w rho [1 + c.u/c_s^2 + ((c.u)^2 - c_s^2 u.u)/(2 lambda)] (physics.md 1.2)."""
+    cu = c[q, 0] * ux + c[q, 1] * uy + c[q, 2] * uz
+    usq = ux * ux + uy * uy + uz * uz
+    return w[q] * rho * (prm[P_ONE] + cu * prm[P_INV_CS2] + (cu * cu - prm[P_CS2] * usq) * prm[P_INV_2LAM])
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _node_moments(values, c, nq):
+    rho = values[0] * 0
+    jx = rho
+    jy = rho
+    jz = rho
+    for q in range(nq):
+        rho += values[q]
+        jx += c[q, 0] * values[q]
+        jy += c[q, 1] * values[q]
+        jz += c[q, 2] * values[q]
+    return rho, jx, jy, jz
+
+
+@njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
+def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source,
+               solid, fluidity, columns, column_class, wall_u, has_wall_u,
+               c, cf, w, opp, row_offset, pflags, hybrid,
+               has_inlet, k_in, u_in, inlet_closure, has_outlet, outlet_closure,
+               prm, nthreads):
+    """One fused step: gather (stream + bounce-back + open-end closures), collide, write.
+
+    f_src holds the post-collision populations of the previous step, f_dst receives the new
+    ones; u_prev is the previous step's velocity (hybrid finite-difference strain), u_out,
+    rho_out, nut_out receive this collision's Guo velocity, density and eddy viscosity.
+    ``columns`` lists the (i, j) columns holding at least one fluid node; ``column_class`` is
+    0 (all fluid), 1 (all solid) or 2 (mixed) for every column. ``c`` is the int velocity set,
+    ``cf`` the same as floats of the population dtype. ``prm`` holds the scalars (P_*).
+    """
+    nq = c.shape[0]
+    nx, ny, nz = solid.shape
+    ncols = columns.shape[0]
+    nchunks = min(nthreads, ncols)
+    one = prm[P_ONE]
+    half = prm[P_HALF]
+    two = prm[P_TWO]
+    zero = prm[P_ZERO]
+    cs2 = prm[P_CS2]
+    inv_cs2 = prm[P_INV_CS2]
+    inv_lam = prm[P_INV_LAM]
+    inv_2lam = prm[P_INV_2LAM]
+    eq_iso = prm[P_EQ_ISO]
+    kappa = prm[P_KAPPA]
+    tau0 = prm[P_TAU0]
+    tau0sq = tau0 * tau0
+    smag = prm[P_SMAG]
+    sigma = prm[P_SIGMA]
+    one_m_sigma = one - sigma
+    beta_bgk = prm[P_BGK]
+    w0 = prm[P_W0]
+    wa = prm[P_WA]
+    wd = prm[P_WD]
+    ramp = prm[P_RAMP]
+    rho_anchor = prm[P_RHO_OUT]
+    for chunk in prange(nchunks):
+        c_lo = (chunk * ncols) // nchunks
+        c_hi = ((chunk + 1) * ncols) // nchunks
+        s = np.zeros((NROWS, BLOCK), dtype=f_src.dtype)
+        neighbour = np.empty(nq, dtype=f_src.dtype)
+        for ci in range(c_lo, c_hi):
+            i = columns[ci, 0]
+            j = columns[ci, 1]
+            own_class = column_class[i, j]
+            # neighbour columns for the finite-difference strain; weight 0 outside a wall-less edge
+            ip = i + 1
+            im = i - 1
+            jp = j + 1
+            jm = j - 1
+            wxp = one
+            wxm = one
+            wyp = one
+            wym = one
+            if ip >= nx:
+                if pflags[0]:
+                    ip = 0
+                else:
+                    ip = i
+                    wxp = zero
+            if im < 0:
+                if pflags[0]:
+                    im = nx - 1
+                else:
+                    im = i
+                    wxm = zero
+            if jp >= ny:
+                if pflags[1]:
+                    jp = 0
+                else:
+                    jp = j
+                    wyp = zero
+            if jm < 0:
+                if pflags[1]:
+                    jm = ny - 1
+                else:
+                    jm = j
+                    wym = zero
+            uin_column = zero
+            if has_inlet:
+                uin_column = u_in[i, j] * ramp
+            for k0 in range(0, nz, BLOCK):
+                n = min(BLOCK, nz - k0)
+                # ---- gather: pull streaming with half-way bounce-back (physics.md 7.1)
+                for q in range(nq):
+                    row = R_FIN + q + row_offset
+                    cz = c[q, 2]
+                    si = i - c[q, 0]
+                    sj = j - c[q, 1]
+                    inside = True
+                    if si < 0 or si >= nx:
+                        if pflags[0]:
+                            si = si % nx
+                        else:
+                            inside = False
+                    if sj < 0 or sj >= ny:
+                        if pflags[1]:
+                            sj = sj % ny
+                        else:
+                            inside = False
+                    src_class = 1
+                    if inside:
+                        src_class = column_class[si, sj]
+                    wall_term = zero
+                    if inside and has_wall_u and src_class != 0:
+                        wall_term = two * w[q] * prm[P_RHO0] * inv_cs2 * (
+                            cf[q, 0] * wall_u[0, si, sj] + cf[q, 1] * wall_u[1, si, sj]
+                            + cf[q, 2] * wall_u[2, si, sj])
+                    lo = max(0, cz - k0)
+                    hi = min(n, nz + cz - k0)
+                    off = k0 - cz
+                    if src_class == 0:
+                        src = f_src[q, si, sj]
+                        for kk in range(lo, hi):
+                            s[row, kk] = src[off + kk]
+                    elif src_class == 1:
+                        own = f_src[opp[q], i, j]
+                        for kk in range(lo, hi):
+                            s[row, kk] = own[k0 + kk] + wall_term
+                    else:
+                        src = f_src[q, si, sj]
+                        own = f_src[opp[q], i, j]
+                        msrc = solid[si, sj]
+                        for kk in range(lo, hi):
+                            if msrc[off + kk]:
+                                s[row, kk] = own[k0 + kk] + wall_term
+                            else:
+                                s[row, kk] = src[off + kk]
+                    # block edges whose source lies beyond the z ends (periodic wrap or closed end;
+                    # open ends are overwritten by the closures below)
+                    if lo > 0:
+                        s[row, 0] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
+                                                c, w, opp, q, i, j, k0, pflags, prm)
+                    if hi < n:
+                        s[row, n - 1] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
+                                                    c, w, opp, q, i, j, k0 + n - 1, pflags, prm)
+                # ---- open ends (physics.md 7.2, 7.3), unknown populations of layers 0 and nz-1
+                if has_inlet and k0 == 0 and not solid[i, j, 0]:
+                    for q in range(nq):
+                        neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
+                                                   c, w, opp, q, i, j, 1, pflags, prm)
+                    rho1, jx1, jy1, jz1 = _node_moments(neighbour, cf, nq)
+                    for q in range(nq):
+                        if c[q, 2] > 0:
+                            if inlet_closure == CLOSURE_EXTRAPOLATION:
+                                # bare momentum of layer 1: its Guo velocity is u_in by
+                                # construction and would reduce this to the zero-gradient copy
+                                s[R_FIN + q + row_offset, 0] = (
+                                    _equilibrium(q, rho1, zero, zero, uin_column, cf, w, prm)
+                                    + neighbour[q]
+                                    - _equilibrium(q, rho1, jx1 / rho1, jy1 / rho1, jz1 / rho1, cf, w, prm))
+                            else:
+                                s[R_FIN + q + row_offset, 0] = neighbour[q]
+                if has_outlet and k0 + n == nz and not solid[i, j, nz - 1]:
+                    for q in range(nq):
+                        neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
+                                                   c, w, opp, q, i, j, nz - 2, pflags, prm)
+                    rho2, jx2, jy2, jz2 = _node_moments(neighbour, cf, nq)
+                    ux2 = jx2 / rho2
+                    uy2 = jy2 / rho2
+                    uz2 = jz2 / rho2
+                    for q in range(nq):
+                        if c[q, 2] < 0:
+                            if outlet_closure == CLOSURE_EXTRAPOLATION:
+                                s[R_FIN + q + row_offset, n - 1] = (
+                                    _equilibrium(q, rho_anchor, ux2, uy2, uz2, cf, w, prm)
+                                    + neighbour[q]
+                                    - _equilibrium(q, rho2, ux2, uy2, uz2, cf, w, prm))
+                            else:
+                                s[R_FIN + q + row_offset, n - 1] = neighbour[q]
+                # ---- per-node inputs
+                fx_col = force[0, i, j]
+                fy_col = force[1, i, j]
+                fz_col = force[2, i, j]
+                phi_col = mass_source[i, j]
+                fl_col = fluidity[i, j]
+                for kk in range(n):
+                    s[R_FX, kk] = fx_col[k0 + kk]
+                    s[R_FY, kk] = fy_col[k0 + kk]
+                    s[R_FZ, kk] = fz_col[k0 + kk]
+                    s[R_PHI, kk] = phi_col[k0 + kk]
+                    s[R_FLUID, kk] = fl_col[k0 + kk]
+                    s[R_GAIN, kk] = zero
+                    s[R_UIN, kk] = uin_column
+                if has_inlet and k0 <= k_in < k0 + n and not solid[i, j, k_in]:
+                    s[R_GAIN, k_in - k0] = one
+                # ---- finite-difference strain of the previous velocity (hybrid, physics.md 7.2):
+                # central differences, one-sided next to solids and open ends, 0 between two solids
+                if hybrid:
+                    ux0 = u_prev[0, i, j]
+                    uy0 = u_prev[1, i, j]
+                    uz0 = u_prev[2, i, j]
+                    uxp = u_prev[0, ip, j]
+                    uyp = u_prev[1, ip, j]
+                    uzp = u_prev[2, ip, j]
+                    uxm = u_prev[0, im, j]
+                    uym = u_prev[1, im, j]
+                    uzm = u_prev[2, im, j]
+                    vxp = u_prev[0, i, jp]
+                    vyp = u_prev[1, i, jp]
+                    vzp = u_prev[2, i, jp]
+                    vxm = u_prev[0, i, jm]
+                    vym = u_prev[1, i, jm]
+                    vzm = u_prev[2, i, jm]
+                    flxp = fluidity[ip, j]
+                    flxm = fluidity[im, j]
+                    flyp = fluidity[i, jp]
+                    flym = fluidity[i, jm]
+                    for kk in range(n):
+                        k = k0 + kk
+                        ap = wxp * flxp[k]
+                        am = wxm * flxm[k]
+                        gx = one - half * ap * am
+                        dux_dx = (ap * (uxp[k] - ux0[k]) + am * (ux0[k] - uxm[k])) * gx
+                        duy_dx = (ap * (uyp[k] - uy0[k]) + am * (uy0[k] - uym[k])) * gx
+                        duz_dx = (ap * (uzp[k] - uz0[k]) + am * (uz0[k] - uzm[k])) * gx
+                        bp = wyp * flyp[k]
+                        bm = wym * flym[k]
+                        gy = one - half * bp * bm
+                        dux_dy = (bp * (vxp[k] - ux0[k]) + bm * (ux0[k] - vxm[k])) * gy
+                        duy_dy = (bp * (vyp[k] - uy0[k]) + bm * (uy0[k] - vym[k])) * gy
+                        duz_dy = (bp * (vzp[k] - uz0[k]) + bm * (uz0[k] - vzm[k])) * gy
+                        s[R_SXX, kk] = dux_dx
+                        s[R_SYY, kk] = duy_dy
+                        s[R_SXY, kk] = half * (dux_dy + duy_dx)
+                        s[R_SXZ, kk] = half * duz_dx
+                        s[R_SYZ, kk] = half * duz_dy
+                    # z derivatives: interior of the column vectorizes, the two ends are scalar
+                    lo = 0
+                    hi = n
+                    if k0 == 0:
+                        lo = 1
+                    if k0 + n == nz:
+                        hi = n - 1
+                    for kk in range(lo, hi):
+                        k = k0 + kk
+                        cp = fl_col[k + 1]
+                        cm = fl_col[k - 1]
+                        gz = one - half * cp * cm
+                        s[R_SZZ, kk] = (cp * (uz0[k + 1] - uz0[k]) + cm * (uz0[k] - uz0[k - 1])) * gz
+                        s[R_SXZ, kk] += half * (cp * (ux0[k + 1] - ux0[k]) + cm * (ux0[k] - ux0[k - 1])) * gz
+                        s[R_SYZ, kk] += half * (cp * (uy0[k + 1] - uy0[k]) + cm * (uy0[k] - uy0[k - 1])) * gz
+                    for kk in range(n):
+                        if kk >= lo and kk < hi:
+                            continue
+                        k = k0 + kk
+                        kp = k + 1
+                        km = k - 1
+                        cp = one
+                        cm = one
+                        if kp >= nz:
+                            if pflags[2]:
+                                kp = 0
+                            else:
+                                kp = k
+                                cp = zero
+                        if km < 0:
+                            if pflags[2]:
+                                km = nz - 1
+                            else:
+                                km = k
+                                cm = zero
+                        cp = cp * fl_col[kp]
+                        cm = cm * fl_col[km]
+                        gz = one - half * cp * cm
+                        s[R_SZZ, kk] = (cp * (uz0[kp] - uz0[k]) + cm * (uz0[k] - uz0[km])) * gz
+                        s[R_SXZ, kk] += half * (cp * (ux0[kp] - ux0[k]) + cm * (ux0[k] - ux0[km])) * gz
+                        s[R_SYZ, kk] += half * (cp * (uy0[kp] - uy0[k]) + cm * (uy0[k] - uy0[km])) * gz
+                # ---- collision (physics.md 1.3, 1.4, 2, 7.2): scratch only, vectorizes over kk
+                for kk in range(n):
+                    f0 = s[0, kk]
+                    f1 = s[1, kk]
+                    f2 = s[2, kk]
+                    f3 = s[3, kk]
+                    f4 = s[4, kk]
+                    f5 = s[5, kk]
+                    f6 = s[6, kk]
+                    f7 = s[7, kk]
+                    f8 = s[8, kk]
+                    f9 = s[9, kk]
+                    f10 = s[10, kk]
+                    f11 = s[11, kk]
+                    f12 = s[12, kk]
+                    f13 = s[13, kk]
+                    f14 = s[14, kk]
+                    f15 = s[15, kk]
+                    f16 = s[16, kk]
+                    f17 = s[17, kk]
+                    f18 = s[18, kk]
+                    # rows 1..18 follow MOVING_VELOCITIES
+                    sx = f1 + f2
+                    sy = f3 + f4
+                    sz = f5 + f6
+                    dxy = f7 + f8 + f9 + f10
+                    dxz = f11 + f12 + f13 + f14
+                    dyz = f15 + f16 + f17 + f18
+                    rho = f0 + sx + sy + sz + dxy + dxz + dyz
+                    jx = (f1 - f2) + (f7 - f8) + (f9 - f10) + (f11 - f12) + (f13 - f14)
+                    jy = (f3 - f4) + (f7 - f8) - (f9 - f10) + (f15 - f16) + (f17 - f18)
+                    jz = (f5 - f6) + (f11 - f12) - (f13 - f14) + (f15 - f16) - (f17 - f18)
+                    pxx = sx + dxy + dxz
+                    pyy = sy + dxy + dyz
+                    pzz = sz + dxz + dyz
+                    pxy = (f7 + f8) - (f9 + f10)
+                    pxz = (f11 + f12) - (f13 + f14)
+                    pyz = (f15 + f16) - (f17 + f18)
+                    # total force: the inlet plane overrides it with 2 rho (u_in - u*) (physics.md 7.2)
+                    g = s[R_GAIN, kk]
+                    keep = one - g
+                    fx = keep * s[R_FX, kk] - g * two * jx
+                    fy = keep * s[R_FY, kk] - g * two * jy
+                    fz = keep * s[R_FZ, kk] + g * two * (rho * s[R_UIN, kk] - jz)
+                    inv_rho = one / rho
+                    ux = (jx + half * fx) * inv_rho
+                    uy = (jy + half * fy) * inv_rho
+                    uz = (jz + half * fz) * inv_rho
+                    usq = ux * ux + uy * uy + uz * uz
+                    # raw non-equilibrium second moment against f^eq(rho, u) (physics.md 1.2, 1.3)
+                    iso = rho * (cs2 + eq_iso * usq)
+                    nxx = pxx - iso - rho * ux * ux
+                    nyy = pyy - iso - rho * uy * uy
+                    nzz = pzz - iso - rho * uz * uz
+                    nxy = pxy - rho * ux * uy
+                    nxz = pxz - rho * ux * uz
+                    nyz = pyz - rho * uy * uz
+                    hxx = ux * fx
+                    hyy = uy * fy
+                    hzz = uz * fz
+                    hxy = half * (ux * fy + uy * fx)
+                    hxz = half * (ux * fz + uz * fx)
+                    hyz = half * (uy * fz + uz * fy)
+                    # Smagorinsky from the forcing-corrected stress (physics.md 2)
+                    qxx = nxx + hxx
+                    qyy = nyy + hyy
+                    qzz = nzz + hzz
+                    qxy = nxy + hxy
+                    qxz = nxz + hxz
+                    qyz = nyz + hyz
+                    qnorm = np.sqrt(two * (qxx * qxx + qyy * qyy + qzz * qzz
+                                           + two * (qxy * qxy + qxz * qxz + qyz * qyz)))
+                    tau = half * (tau0 + np.sqrt(tau0sq + smag * qnorm * inv_rho))
+                    om = one / tau
+                    # hybrid blend with the finite-difference stress (physics.md 7.2; kappa, not
+                    # c_s^2, so that FCHC18 gets -2 rho nu S as well); sigma = 1 switches it off
+                    cfd = -two * rho * kappa * tau * one_m_sigma
+                    mxx = sigma * nxx + cfd * s[R_SXX, kk] - one_m_sigma * hxx
+                    myy = sigma * nyy + cfd * s[R_SYY, kk] - one_m_sigma * hyy
+                    mzz = sigma * nzz + cfd * s[R_SZZ, kk] - one_m_sigma * hzz
+                    mxy = sigma * nxy + cfd * s[R_SXY, kk] - one_m_sigma * hxy
+                    mxz = sigma * nxz + cfd * s[R_SXZ, kk] - one_m_sigma * hxz
+                    myz = sigma * nyz + cfd * s[R_SYZ, kk] - one_m_sigma * hyz
+                    # f* = f^eq + (1 - om) f^neq,reg + S^F + S^m, all of the form
+                    # w_q [p0 + c.p1 + c c : p2]; the first-order terms combine to (rho u + F/2)
+                    # plus f_phi u, i.e. the momentum gain is exactly F (physics.md 1.3 step 3)
+                    a = one - om
+                    b = one - half * om
+                    rp = rho + s[R_PHI, kk]
+                    p0 = (rp * (one - cs2 * usq * inv_2lam) - a * cs2 * (mxx + myy + mzz) * inv_2lam
+                          - b * cs2 * (ux * fx + uy * fy + uz * fz) * inv_lam)
+                    p1x = (rp * ux + half * fx) * inv_cs2
+                    p1y = (rp * uy + half * fy) * inv_cs2
+                    p1z = (rp * uz + half * fz) * inv_cs2
+                    p2xx = (rp * ux * ux + a * mxx + two * b * hxx) * inv_2lam
+                    p2yy = (rp * uy * uy + a * myy + two * b * hyy) * inv_2lam
+                    p2zz = (rp * uz * uz + a * mzz + two * b * hzz) * inv_2lam
+                    p2xy = (rp * ux * uy + a * mxy + two * b * hxy) * inv_2lam
+                    p2xz = (rp * ux * uz + a * mxz + two * b * hxz) * inv_2lam
+                    p2yz = (rp * uy * uz + a * myz + two * b * hyz) * inv_2lam
+                    # plain BGK (verification only): add (1 - om)(f - f^eq - f^neq,reg)
+                    ba = beta_bgk * a
+                    p0 -= ba * (rho * (one - cs2 * usq * inv_2lam) - cs2 * (nxx + nyy + nzz) * inv_2lam)
+                    p1x -= ba * jx * inv_cs2
+                    p1y -= ba * jy * inv_cs2
+                    p1z -= ba * jz * inv_cs2
+                    p2xx -= ba * (rho * ux * ux + nxx) * inv_2lam
+                    p2yy -= ba * (rho * uy * uy + nyy) * inv_2lam
+                    p2zz -= ba * (rho * uz * uz + nzz) * inv_2lam
+                    p2xy -= ba * (rho * ux * uy + nxy) * inv_2lam
+                    p2xz -= ba * (rho * ux * uz + nxz) * inv_2lam
+                    p2yz -= ba * (rho * uy * uz + nyz) * inv_2lam
+                    s[R_FOUT + 0, kk] = w0 * p0 + ba * f0
+                    ex = p0 + p2xx
+                    ey = p0 + p2yy
+                    ez = p0 + p2zz
+                    s[R_FOUT + 1, kk] = wa * (ex + p1x) + ba * f1
+                    s[R_FOUT + 2, kk] = wa * (ex - p1x) + ba * f2
+                    s[R_FOUT + 3, kk] = wa * (ey + p1y) + ba * f3
+                    s[R_FOUT + 4, kk] = wa * (ey - p1y) + ba * f4
+                    s[R_FOUT + 5, kk] = wa * (ez + p1z) + ba * f5
+                    s[R_FOUT + 6, kk] = wa * (ez - p1z) + ba * f6
+                    exy = p0 + p2xx + p2yy
+                    exz = p0 + p2xx + p2zz
+                    eyz = p0 + p2yy + p2zz
+                    txy = two * p2xy
+                    txz = two * p2xz
+                    tyz = two * p2yz
+                    s[R_FOUT + 7, kk] = wd * (exy + txy + p1x + p1y) + ba * f7
+                    s[R_FOUT + 8, kk] = wd * (exy + txy - p1x - p1y) + ba * f8
+                    s[R_FOUT + 9, kk] = wd * (exy - txy + p1x - p1y) + ba * f9
+                    s[R_FOUT + 10, kk] = wd * (exy - txy - p1x + p1y) + ba * f10
+                    s[R_FOUT + 11, kk] = wd * (exz + txz + p1x + p1z) + ba * f11
+                    s[R_FOUT + 12, kk] = wd * (exz + txz - p1x - p1z) + ba * f12
+                    s[R_FOUT + 13, kk] = wd * (exz - txz + p1x - p1z) + ba * f13
+                    s[R_FOUT + 14, kk] = wd * (exz - txz - p1x + p1z) + ba * f14
+                    s[R_FOUT + 15, kk] = wd * (eyz + tyz + p1y + p1z) + ba * f15
+                    s[R_FOUT + 16, kk] = wd * (eyz + tyz - p1y - p1z) + ba * f16
+                    s[R_FOUT + 17, kk] = wd * (eyz - tyz + p1y - p1z) + ba * f17
+                    s[R_FOUT + 18, kk] = wd * (eyz - tyz - p1y + p1z) + ba * f18
+                    s[R_RHO, kk] = rho
+                    s[R_UX, kk] = ux
+                    s[R_UY, kk] = uy
+                    s[R_UZ, kk] = uz
+                    s[R_NUT, kk] = kappa * (tau - tau0)
+                # ---- write back; solid nodes of mixed columns keep zeros
+                if own_class == 0:
+                    for q in range(nq):
+                        row = R_FOUT + q + row_offset
+                        dst = f_dst[q, i, j]
+                        for kk in range(n):
+                            dst[k0 + kk] = s[row, kk]
+                    dr = rho_out[i, j]
+                    dn = nut_out[i, j]
+                    dx = u_out[0, i, j]
+                    dy = u_out[1, i, j]
+                    dz = u_out[2, i, j]
+                    for kk in range(n):
+                        dr[k0 + kk] = s[R_RHO, kk]
+                        dn[k0 + kk] = s[R_NUT, kk]
+                        dx[k0 + kk] = s[R_UX, kk]
+                        dy[k0 + kk] = s[R_UY, kk]
+                        dz[k0 + kk] = s[R_UZ, kk]
+                else:
+                    for q in range(nq):
+                        row = R_FOUT + q + row_offset
+                        dst = f_dst[q, i, j]
+                        for kk in range(n):
+                            dst[k0 + kk] = s[row, kk] if s[R_FLUID, kk] > half else zero
+                    for kk in range(n):
+                        fluid_node = s[R_FLUID, kk] > half
+                        k = k0 + kk
+                        rho_out[i, j, k] = s[R_RHO, kk] if fluid_node else zero
+                        nut_out[i, j, k] = s[R_NUT, kk] if fluid_node else zero
+                        u_out[0, i, j, k] = s[R_UX, kk] if fluid_node else zero
+                        u_out[1, i, j, k] = s[R_UY, kk] if fluid_node else zero
+                        u_out[2, i, j, k] = s[R_UZ, kk] if fluid_node else zero
+
+
+def _as_bool_tuple(periodic, name="periodic"):
+    if isinstance(periodic, (bool, np.bool_)):
+        return (bool(periodic),) * 3
+    values = tuple(bool(p) for p in periodic)
+    if len(values) != 3:
+        raise ValueError(f"{name}: expected 3 flags (x, y, z), got {periodic!r}")
+    return values
+
+
+class FluidSolver:
+    """LES lattice-Boltzmann fluid on a (nx, ny, nz) grid with a solid mask (lattice units).
+
+    Parameters
+    ----------
+    solid_mask : (nx, ny, nz) bool array, True on solid (bounce-back) nodes.
+    viscosity : molecular kinematic viscosity nu_0 (> 0, i.e. tau_0 > 1/2).
+    lattice : "D3Q19" (default) or "FCHC18", or a ``solver.lattice.Lattice``.
+    collision : "hybrid" (default, physics.md 7.2), "regularized" or "bgk" (verification only,
+        tau_0 >= 0.55).
+    smagorinsky_constant : C_S (0.1 default; 0 switches LES off). Delta = 1.
+    hybrid_sigma : weight of the kinetic Pi^neq in the hybrid blend (0.99).
+    periodic : (px, py, pz) or one bool. A non-periodic axis without an open end is closed by
+        bounce-back just outside the grid.
+    inlet, outlet : ``solver.boundaries.InletForcing`` / ``Outlet`` (z must then be non-periodic).
+    density : reference density rho_0 (8, physics.md 1.2) for the initial state and walls.
+    initial_velocity : (3, nx, ny, nz) or None (rest); the state starts at f^eq(rho_0, u).
+    wall_velocity : (3, nx, ny) velocity of the solid nodes of each column (moving walls), or None.
+    dtype : np.float64 (default) or np.float32.
+
+    Attributes follow docs/architecture.md: ``force`` (3, nx, ny, nz) and ``mass_source``
+    (nx, ny, nz) are written by the user and used at the next ``step``; ``density``,
+    ``velocity`` (Guo velocity, 0 on solids) and ``eddy_viscosity`` are those of the last
+    collision (0 on solids). ``velocity`` alternates between two buffers: copy it to keep it
+    beyond the next step.
+    """
+
+    def __init__(self, solid_mask, viscosity, lattice="D3Q19", collision="hybrid",
+                 smagorinsky_constant=0.1, hybrid_sigma=0.99, periodic=(False, False, False),
+                 inlet=None, outlet=None, density=8.0, initial_velocity=None, wall_velocity=None,
+                 dtype=np.float64):
+        self.lattice: Lattice = get_lattice(lattice)
+        lat = self.lattice
+        moving = lat.c[1:] if lat.has_rest else lat.c
+        if not np.array_equal(moving, MOVING_VELOCITIES):
+            raise ValueError(f"lattice: {lat.name} does not use the velocity order the fused kernel expects")
+        if collision not in COLLISIONS:
+            raise ValueError(f"collision: unknown name {collision!r}; expected one of {', '.join(COLLISIONS)}")
+        viscosity = float(viscosity)
+        if not np.isfinite(viscosity) or viscosity <= 0.0:
+            raise ValueError(
+                f"viscosity: got {viscosity!r}, which gives tau = {lat.tau_from_viscosity(viscosity)!r}; "
+                "need viscosity > 0, i.e. tau > 1/2")
+        tau0 = lat.tau_from_viscosity(viscosity)
+        if collision == "bgk" and tau0 < 0.55:
+            raise ValueError(f"collision: 'bgk' needs tau >= 0.55 (verification only, physics.md 1.3); "
+                             f"viscosity {viscosity!r} gives tau = {tau0!r}")
+        smagorinsky_constant = float(smagorinsky_constant)
+        if smagorinsky_constant < 0.0:
+            raise ValueError(f"smagorinsky_constant: got {smagorinsky_constant!r}; need >= 0")
+        hybrid_sigma = float(hybrid_sigma)
+        if not 0.0 <= hybrid_sigma <= 1.0:
+            raise ValueError(f"hybrid_sigma: got {hybrid_sigma!r}; need 0 <= sigma <= 1")
+        dtype = np.dtype(dtype)
+        if dtype not in (np.dtype(np.float64), np.dtype(np.float32)):
+            raise ValueError(f"dtype: got {dtype}; expected float64 or float32")
+        solid = np.ascontiguousarray(np.asarray(solid_mask, dtype=bool))
+        if solid.ndim != 3:
+            raise ValueError(f"solid_mask: expected a 3-D (nx, ny, nz) array, got shape {solid.shape}")
+        if solid.all():
+            raise ValueError("solid_mask: has no fluid node (all True); need at least one fluid node")
+        self.periodic = _as_bool_tuple(periodic)
+        nx, ny, nz = solid.shape
+        if (inlet is not None or outlet is not None) and self.periodic[2]:
+            raise ValueError("periodic: z must be non-periodic (periodic[2] = False) when an inlet or outlet is given")
+        if inlet is not None or outlet is not None:
+            if nz < 4:
+                raise ValueError(f"solid_mask: nz = {nz} too short for open ends; need nz >= 4")
+        self.shape = (nx, ny, nz)
+        self.dtype = dtype
+        self.viscosity = viscosity
+        self.tau0 = tau0
+        self.collision = collision
+        self.smagorinsky_constant = smagorinsky_constant
+        self.hybrid_sigma = hybrid_sigma if collision == "hybrid" else 1.0
+        self.reference_density = float(density)
+        self.solid_mask = solid
+        self.inlet = inlet
+        self.outlet = outlet
+        self.time_step = 0
+
+        self._u_in = np.zeros((nx, ny), dtype=dtype)
+        if inlet is not None:
+            profile = np.asarray(inlet.velocity_profile, dtype=np.float64)
+            if profile.shape != (nx, ny):
+                raise ValueError(f"inlet: velocity profile shape {profile.shape} does not match the grid section {(nx, ny)}")
+            mach = float(np.max(np.abs(profile))) / np.sqrt(lat.cs2)
+            if mach > 0.1:
+                raise ValueError(f"inlet: Mach number max|u_in|/c_s = {mach:.4g} exceeds the limit 0.1")
+            if not 1 <= inlet.plane <= nz - 3:
+                raise ValueError(f"inlet: plane {inlet.plane} outside 1..{nz - 3}")
+            self._u_in[...] = profile * (~solid[:, :, inlet.plane])
+        if wall_velocity is not None:
+            wall_velocity = np.asarray(wall_velocity, dtype=dtype)
+            if wall_velocity.shape != (3, nx, ny):
+                raise ValueError(f"wall_velocity: expected shape {(3, nx, ny)}, got {wall_velocity.shape}")
+            self._wall_u = np.ascontiguousarray(wall_velocity)
+        else:
+            self._wall_u = np.zeros((3, 1, 1), dtype=dtype)
+
+        # column bookkeeping
+        all_solid = solid.all(axis=2)
+        all_fluid = (~solid).all(axis=2)
+        self._column_class = np.where(all_fluid, 0, np.where(all_solid, 1, 2)).astype(np.int8)
+        self._columns = np.ascontiguousarray(np.argwhere(~all_solid).astype(np.int64))
+        self._fluidity = (~solid).astype(dtype)
+        self.fluid_node_count = int((~solid).sum())
+
+        q = lat.q
+        self._c = np.ascontiguousarray(lat.c.astype(np.int64))
+        self._cf = np.ascontiguousarray(lat.c.astype(dtype))
+        self._w = np.ascontiguousarray(lat.w.astype(dtype))
+        self._opp = np.ascontiguousarray(lat.opp.astype(np.int64))
+        self._row_offset = 0 if lat.has_rest else 1
+        self._pflags = np.array(self.periodic, dtype=np.bool_)
+
+        prm = np.zeros(NPARAMS, dtype=np.float64)
+        prm[P_ONE], prm[P_HALF], prm[P_TWO], prm[P_ZERO] = 1.0, 0.5, 2.0, 0.0
+        prm[P_CS2] = lat.cs2
+        prm[P_INV_CS2] = 1.0 / lat.cs2
+        prm[P_INV_LAM] = 1.0 / lat.lam
+        prm[P_INV_2LAM] = 0.5 / lat.lam
+        prm[P_EQ_ISO] = 0.5 - lat.cs2 ** 2 / (2.0 * lat.lam)  # velocity-dependent pressure (1.2)
+        prm[P_KAPPA] = lat.kappa
+        prm[P_TAU0] = tau0
+        prm[P_SMAG] = 2.0 * smagorinsky_constant ** 2 / lat.kappa ** 2  # = 18 C_S^2 (physics.md 2)
+        prm[P_SIGMA] = self.hybrid_sigma
+        prm[P_BGK] = 1.0 if collision == "bgk" else 0.0
+        prm[P_W0], prm[P_WA], prm[P_WD] = lat.weight_rest, lat.weight_axis, lat.weight_diagonal
+        prm[P_RHO0] = self.reference_density
+        prm[P_RAMP] = 1.0
+        prm[P_RHO_OUT] = outlet.density if outlet is not None else self.reference_density
+        self._prm = prm.astype(dtype)
+
+        self.force = np.zeros((3, nx, ny, nz), dtype=dtype)
+        self.mass_source = np.zeros((nx, ny, nz), dtype=dtype)
+        self._f = [np.zeros((q, nx, ny, nz), dtype=dtype), np.zeros((q, nx, ny, nz), dtype=dtype)]
+        self._u = [np.zeros((3, nx, ny, nz), dtype=dtype), np.zeros((3, nx, ny, nz), dtype=dtype)]
+        self.density = np.zeros((nx, ny, nz), dtype=dtype)
+        self.eddy_viscosity = np.zeros((nx, ny, nz), dtype=dtype)
+        self._current = 0
+        self.set_equilibrium(self.reference_density, initial_velocity)
+
+    # ------------------------------------------------------------------ state
+    def set_equilibrium(self, density, velocity=None):
+        """Reset the populations to f^eq(rho, u) on fluid nodes (zero on solids)."""
+        lat = self.lattice
+        nx, ny, nz = self.shape
+        rho = np.broadcast_to(np.asarray(density, dtype=np.float64), self.shape)
+        u = np.zeros((3, nx, ny, nz)) if velocity is None else np.asarray(velocity, dtype=np.float64)
+        if u.shape != (3, nx, ny, nz):
+            raise ValueError(f"initial_velocity: expected shape {(3, nx, ny, nz)}, got {u.shape}")
+        fluid = ~self.solid_mask
+        u = u * fluid
+        cu = np.einsum("qa,axyz->qxyz", lat.c.astype(np.float64), u)
+        usq = (u * u).sum(axis=0)
+        feq = lat.w[:, None, None, None] * rho * (1.0 + cu / lat.cs2 + (cu * cu - lat.cs2 * usq) / (2.0 * lat.lam))
+        self._f[self._current][...] = feq * fluid
+        self._u[self._current][...] = u
+        self.density[...] = rho * fluid
+        self.eddy_viscosity[...] = 0.0
+
+    @property
+    def populations(self):
+        """Post-collision populations (Q, nx, ny, nz) of the last step."""
+        return self._f[self._current]
+
+    @property
+    def velocity(self):
+        return self._u[self._current]
+
+    @property
+    def inlet_velocity(self):
+        """(nx, ny) z velocity the inlet plane imposes at the current step (ramp included)."""
+        return self._u_in * self._ramp_factor(self.time_step)
+
+    def _ramp_factor(self, step_index):
+        if self.inlet is None:
+            return 0.0
+        ramp = int(getattr(self.inlet, "ramp_steps", 0))
+        if ramp <= 0:
+            return 1.0
+        return min(1.0, step_index / ramp)
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, n=1):
+        """Advance n steps: collide (with ``force`` and ``mass_source``), stream, boundaries."""
+        nthreads = numba.get_num_threads()
+        inlet_closure = CLOSURE_EXTRAPOLATION
+        outlet_closure = CLOSURE_EXTRAPOLATION
+        if self.inlet is not None and self.inlet.closure == "zero_gradient":
+            inlet_closure = CLOSURE_ZERO_GRADIENT
+        if self.outlet is not None and self.outlet.closure == "zero_gradient":
+            outlet_closure = CLOSURE_ZERO_GRADIENT
+        k_in = self.inlet.plane if self.inlet is not None else -1
+        hybrid = self.collision == "hybrid"
+        for _ in range(int(n)):
+            self._prm[P_RAMP] = self._ramp_factor(self.time_step + 1)
+            src = self._current
+            dst = 1 - src
+            fused_step(self._f[src], self._f[dst], self._u[src], self._u[dst], self.density,
+                       self.eddy_viscosity, self.force, self.mass_source,
+                       self.solid_mask, self._fluidity, self._columns, self._column_class,
+                       self._wall_u, self._wall_u.shape[1] > 1 or np.any(self._wall_u != 0),
+                       self._c, self._cf, self._w, self._opp, self._row_offset, self._pflags, hybrid,
+                       self.inlet is not None, k_in, self._u_in, inlet_closure,
+                       self.outlet is not None, outlet_closure, self._prm, nthreads)
+            self._current = dst
+            self.time_step += 1
+
+    # ------------------------------------------------------------------ diagnostics
+    def mach_number_max(self):
+        u = self.velocity
+        return float(np.sqrt((u * u).sum(axis=0)).max() / np.sqrt(self.lattice.cs2))
+
+    def momentum(self):
+        """Total momentum sum_x (sum_i f_i c_i) of the stored post-collision populations."""
+        f = self.populations
+        return np.einsum("qa,qxyz->a", self.lattice.c.astype(np.float64), f.astype(np.float64))
+
+    def mass(self):
+        return float(self.populations.astype(np.float64).sum())
