@@ -1,0 +1,37 @@
+# fluidbed reproduction campaign: an inlet-velocity sweep of `fluidbed run`, summarised and
+# fitted to the Richardson-Zaki law (Kroll-Rabotin et al., Figure 2).
+#
+#   snakemake -j2                                # the paper's campaign (config/config.yaml)
+#   snakemake -j2 --configfile config/quick.yaml # the same, small: minutes (CI)
+#   snakemake --report report.html               # figures with captions, after a run
+#
+# docs/workflow.md describes the results, timings and how to change the campaign.
+
+from snakemake.utils import min_version
+
+min_version("8.0")
+
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/analyse.smk"
+include: "workflow/rules/plots.smk"
+
+
+rule all:
+    input:
+        run_files(),
+        "results/summary.nc",
+        "results/richardson_zaki.json",
+        "results/plots/fluidization.png",
+        "results/plots/fluidization.pdf",
+        "results/plots/axial_profiles.png",
+        "results/plots/axial_profiles.pdf",
+        "results/plots/radial_profiles.png",
+        "results/plots/radial_profiles.pdf",
+        "results/plots/snapshots.png",
+        "results/plots/snapshots.pdf",
+    default_target: True

@@ -1,0 +1,225 @@
+"""The workflow runs end to end on synthetic run files with a known Richardson-Zaki exponent.
+
+`fluidbed run` is replaced (through the campaign's `fluidbed` key) by a stand-in, written by
+this test, that obeys the run-file contract of docs/architecture.md: it validates its config
+with the solver's own loader and writes a netCDF file whose bed solids fraction follows
+U = u_t (1 - phi)^n exactly. So the DAG, the scripts, the report, the second invocation with
+nothing to do, and the failure path are checked in seconds, without the simulation.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+SYNTHETIC_N = 2.4
+SYNTHETIC_UT = 0.27  # m/s
+
+# --------------------------------------------------------------------------------------
+# The synthetic run file (the contract of `fluidbed run --out`)
+
+
+def synthetic_run_dataset(cfg, n=SYNTHETIC_N, u_t=SYNTHETIC_UT) -> xr.Dataset:
+    """A run file for a validated solver Config, with phi = 1 - (U/u_t)^(1/n) in the bed."""
+    from solver.units import lattice_parameters
+
+    lp = lattice_parameters(cfg)
+    U = cfg.inlet.superficial_velocity
+    phi = 1.0 - (U / u_t) ** (1.0 / n)
+    dx = lp.dx
+    radius = lp.wall_radius * dx
+    solid_height = cfg.particles.count * 4 / 3 * np.pi * cfg.particles.radius**3 / (np.pi * radius**2)
+    height = solid_height / phi
+    z = (np.arange(lp.nz) + 0.5) * dx
+    r = (np.arange(5) + 0.5) * radius / 5
+    x = (np.arange(lp.nx) - (lp.nx - 1) / 2) * dx
+    in_bed = (z < height).astype(float)
+    core = 1.0 - 0.3 * np.exp(-((r / (0.4 * radius)) ** 2))
+    radial = phi * core / np.average(core, weights=r)
+    samples = int(round(cfg.run.duration / cfg.run.sample_interval))
+    time = (np.arange(samples) + 1) * cfg.run.sample_interval
+    rng = np.random.default_rng(cfg.run.seed)
+    snaps = np.asarray(cfg.run.snapshot_times)
+
+    def var(dims, values, units, long_name):
+        return (dims, np.asarray(values, dtype=float), {"units": units, "long_name": long_name})
+
+    ds = xr.Dataset(
+        {
+            "superficial_velocity": var((), U, "m s-1", "imposed superficial inlet velocity"),
+            "bed_mean_solids_fraction": var((), phi, "1", "time-averaged bed mean solids fraction"),
+            "bed_mean_solids_fraction_std": var((), 0.002, "1", "standard error of the time average"),
+            "bed_pressure_drop": var((), 351.0, "Pa", "pressure drop across the bed"),
+            "superficial_velocity_measured": var((), U, "m s-1", "measured superficial velocity"),
+            "solids_fraction": var(("z", "r"), in_bed[:, None] * radial[None, :], "1",
+                                   "time-averaged solids fraction"),
+            "solids_fraction_axial": var(("z",), phi * in_bed, "1",
+                                         "time- and section-averaged solids fraction"),
+            "fluid_velocity_z": var(("z", "r"), np.full((lp.nz, r.size), U), "m s-1",
+                                    "time-averaged axial fluid velocity"),
+            "particle_velocity_z": var(("z", "r"), np.zeros((lp.nz, r.size)), "m s-1",
+                                       "time-averaged axial particle velocity"),
+            "pressure_axial": var(("z",), 351.0 * np.clip(1 - z / height, 0, 1), "Pa",
+                                  "time- and section-averaged pressure"),
+            "bed_height": var(("time",), height + 1e-3 * rng.standard_normal(samples), "m",
+                              "bed height"),
+            "bed_solids_fraction": var(("time",), phi + 1e-3 * rng.standard_normal(samples), "1",
+                                       "bed solids fraction"),
+            "snapshot_solids_fraction": var(
+                ("snapshot_time", "x", "z"),
+                phi * rng.random((snaps.size, lp.nx, lp.nz)) * in_bed[None, None, :] * 2,
+                "1", "solids fraction in the central plane"),
+        },
+        coords={
+            "z": ("z", z, {"units": "m", "long_name": "height above the pipe bottom"}),
+            "r": ("r", r, {"units": "m", "long_name": "radial position"}),
+            "x": ("x", x, {"units": "m", "long_name": "position across the pipe"}),
+            "time": ("time", time, {"units": "s", "long_name": "simulated time"}),
+            "snapshot_time": ("snapshot_time", snaps, {"units": "s", "long_name": "snapshot time"}),
+        },
+        attrs={"title": "synthetic fluidbed run (workflow test)",
+               "config_json": json.dumps(cfg.to_dict(), sort_keys=True),
+               "solver_version": "synthetic"},
+    )
+    return ds
+
+
+FAKE_SOLVER = """\
+#!{python}
+# Stand-in for `fluidbed run`, written by tests/test_workflow_synthetic.py.
+import argparse, os, sys
+sys.path.insert(0, {tests!r})
+from solver.config import ConfigError, load_config
+from test_workflow_synthetic import synthetic_run_dataset
+
+parser = argparse.ArgumentParser()
+parser.add_argument("command")
+parser.add_argument("config")
+parser.add_argument("--out", required=True)
+parser.add_argument("--set", dest="overrides", action="append", default=[])
+parser.add_argument("--threads", type=int)
+parser.add_argument("--checkpoint-dir")
+args = parser.parse_args()
+print("fake fluidbed", sys.argv[1:], "NUMBA_NUM_THREADS=" + os.environ.get("NUMBA_NUM_THREADS", ""))
+assert os.environ.get("NUMBA_NUM_THREADS") == str(args.threads), "threads not exported"
+try:
+    cfg = load_config(args.config, overrides=args.overrides)
+except ConfigError as exc:
+    print("fluidbed: error:", exc, file=sys.stderr)
+    sys.exit(2)
+os.makedirs(args.checkpoint_dir, exist_ok=True)
+fail = os.environ.get("FAKE_FLUIDBED_FAIL_AT")
+if fail and abs(cfg.inlet.superficial_velocity - float(fail)) < 1e-9:
+    with open(args.out, "w") as handle:   # a partial file under the output's name
+        handle.write("partial")
+    print("fluidbed: unstable: synthetic blow-up", file=sys.stderr)
+    sys.exit(3)
+synthetic_run_dataset(cfg).to_netcdf(args.out)
+"""
+
+SYNTHETIC_CAMPAIGN = """\
+velocities: [6.0, 9.45, 15.25, 18.14, 22.0]
+fluidbed: {fake}
+set:
+  particles.count: 500
+  pipe.diameter: 0.031
+  pipe.height: 0.2326
+  inlet.ramp_time: 0.1
+  run.duration: 0.6
+  run.averaging_start: 0.3
+  run.sample_interval: 0.015
+  run.snapshot_times: [0.6]
+"""
+
+
+def copy_workflow(dest: Path) -> Path:
+    """The workflow's own files in a fresh folder (no results/, no .snakemake/ state)."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in ("Snakefile", "workflow", "config", "profiles"):
+        source = REPO / name
+        if source.is_dir():
+            shutil.copytree(source, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            shutil.copy2(source, dest / name)
+    return dest
+
+
+def snakemake(workdir: Path, *args, env=None, check=True) -> subprocess.CompletedProcess:
+    result = subprocess.run(
+        SNAKEMAKE + list(args), cwd=workdir, capture_output=True, text=True,
+        env={**os.environ, **(env or {})}, timeout=600,
+    )
+    if check and result.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{result.stdout}\n{result.stderr}")
+    return result
+
+
+@pytest.fixture
+def synthetic_workflow(tmp_path):
+    workdir = copy_workflow(tmp_path / "campaign")
+    fake = tmp_path / "fake-fluidbed"
+    fake.write_text(FAKE_SOLVER.format(python=sys.executable, tests=str(REPO / "tests")))
+    fake.chmod(0o755)
+    (workdir / "synthetic.yaml").write_text(SYNTHETIC_CAMPAIGN.format(fake=fake))
+    return workdir
+
+
+# the declared outputs of `rule all` besides the run files
+FINAL_OUTPUTS = [
+    "results/summary.nc",
+    "results/richardson_zaki.json",
+    *(f"results/plots/{name}.{ext}" for name in
+      ("fluidization", "axial_profiles", "radial_profiles", "snapshots") for ext in ("png", "pdf")),
+]
+
+
+def test_synthetic_campaign_runs_end_to_end_and_is_then_up_to_date(synthetic_workflow):
+    workdir = synthetic_workflow
+    snakemake(workdir, "-j2", "--configfile", "synthetic.yaml")
+    labels = ["6.00", "9.45", "15.25", "18.14", "22.00"]
+    for label in labels:
+        assert (workdir / f"results/runs/U{label}.nc").stat().st_size > 0
+        assert (workdir / f"results/logs/simulate/U{label}.log").exists()
+        assert (workdir / f"results/benchmarks/simulate/U{label}.tsv").exists()
+        assert "NUMBA_NUM_THREADS=1" in (workdir / f"results/logs/simulate/U{label}.log").read_text()
+    for name in FINAL_OUTPUTS:
+        assert (workdir / name).stat().st_size > 0, name
+
+    verdict = json.loads((workdir / "results/richardson_zaki.json").read_text())
+    fit = verdict["fit"]
+    assert fit["n"] == pytest.approx(SYNTHETIC_N, rel=1e-6)
+    assert fit["u_t"] == pytest.approx(SYNTHETIC_UT, rel=1e-6)
+
+    summary = xr.open_dataset(workdir / "results/summary.nc")
+    assert list(summary["superficial_velocity"].values) == pytest.approx(
+        [float(v) / 100 for v in labels])
+    summary.close()
+
+    again = snakemake(workdir, "-n", "--configfile", "synthetic.yaml")
+    assert "Nothing to be done" in again.stdout + again.stderr
+
+    report = snakemake(workdir, "--configfile", "synthetic.yaml", "--report", "report.html")
+    assert (workdir / "report.html").stat().st_size > 0, report.stderr
+
+
+def test_failed_simulation_leaves_no_partial_file_and_names_its_log(synthetic_workflow):
+    workdir = synthetic_workflow
+    result = snakemake(workdir, "results/runs/U9.45.nc", "-j1", "--configfile", "synthetic.yaml",
+                       env={"FAKE_FLUIDBED_FAIL_AT": "0.0945"}, check=False)
+    assert result.returncode != 0
+    assert not (workdir / "results/runs/U9.45.nc").exists()
+    output = result.stdout + result.stderr
+    assert "results/logs/simulate/U9.45.log" in output
+    log = (workdir / "results/logs/simulate/U9.45.log").read_text()
+    assert "unstable" in log and "exit status 3" in log

@@ -1,0 +1,80 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >-
+  Configuration of the fluidbed reproduction campaign (Snakefile): an inlet-velocity sweep of
+  `fluidbed run` simulations of one base case, summarised and fitted to the Richardson-Zaki law.
+  snakemake.utils.validate fills in the defaults below.
+type: object
+additionalProperties: false
+properties:
+  base_config:
+    type: string
+    minLength: 1
+    default: config/paper.yaml
+    description: >-
+      the run configuration (SI YAML read by `fluidbed run`) shared by every run of the sweep;
+      its inlet.superficial_velocity is replaced by each velocity of the sweep
+  literature:
+    type: string
+    minLength: 1
+    default: config/literature.yaml
+    description: the literature data file (reference exponents, correlations, citations)
+  velocities:
+    type: array
+    description: >-
+      superficial inlet velocities of the sweep in cm/s (one run each, named
+      results/runs/U{velocity:.2f}.nc); at least 3 for a fit
+    minItems: 3
+    uniqueItems: true
+    items:
+      type: number
+      exclusiveMinimum: 0
+      maximum: 1000
+  set:
+    type: object
+    default: {}
+    description: >-
+      run-config overrides applied to every run, as dotted keys of the run config
+      (passed to `fluidbed run --set key=value`), e.g. {particles.count: 2000}
+    propertyNames:
+      pattern: "^[A-Za-z_][A-Za-z0-9_]*(\\.[A-Za-z_][A-Za-z0-9_]*)*$"
+    additionalProperties:
+      type: [number, integer, boolean, string, array, "null"]
+  threads:
+    type: integer
+    minimum: 1
+    default: 1
+    description: numba threads of each simulation job (its `threads:`; NUMBA_NUM_THREADS)
+  fit:
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      weighted:
+        type: boolean
+        default: true
+        description: >-
+          weight each point by its time-averaging standard error (bed_mean_solids_fraction_std)
+      exclude_velocities:
+        type: array
+        default: []
+        items: {type: number}
+        description: velocities (cm/s) of the sweep left out of the fit (still plotted)
+  plots:
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      snapshot_velocities:
+        type: array
+        default: [9.45, 15.25, 18.14]
+        items: {type: number}
+        description: >-
+          velocities (cm/s) whose central-plane snapshots are drawn (the paper's Figure 1);
+          those not in the sweep are skipped
+  fluidbed:
+    type: [string, "null"]
+    default: null
+    description: >-
+      command that runs the solver; null: the `fluidbed` installed with the Python that runs
+      Snakemake (falls back to `python -m solver`)
+required: [velocities]

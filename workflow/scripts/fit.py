@@ -1,0 +1,40 @@
+"""Rule `fit`: results/summary.nc -> results/richardson_zaki.json.
+
+Thin adapter: solver.analysis.fit_summary (log-linear least squares, optionally weighted by
+each run's time-averaging standard error) and solver.analysis.rz_comparison (references and
+correlations of config/literature.yaml, evaluated for the campaign's bead, fluid and pipe).
+"""
+
+import json
+import logging
+import sys
+
+import numpy as np
+import xarray as xr
+
+from solver.analysis import BedProperties, SUMMARY_DIMENSION, fit_summary, rz_comparison
+
+sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821 (snakemake is injected)
+logging.basicConfig(stream=sys.stderr, level=logging.INFO,
+                    format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+sm = snakemake  # noqa: F821
+
+with xr.open_dataset(sm.input.summary) as opened:
+    summary = opened.load()
+excluded = [float(v) / 100.0 for v in sm.params.exclude_velocities]  # cm/s -> m/s
+velocities = summary[SUMMARY_DIMENSION].values
+keep = ~np.isclose(velocities[:, None], np.asarray(excluded)[None, :], rtol=0, atol=5e-5).any(axis=1) \
+    if excluded else np.ones(velocities.size, dtype=bool)
+fit = fit_summary(summary.isel({SUMMARY_DIMENSION: keep}), weighted=sm.params.weighted)
+verdict = rz_comparison(fit, BedProperties.from_config(sm.params.run_config),
+                        literature=sm.input.literature)
+verdict["workflow"] = {
+    "summary": sm.input.summary,
+    "weighted": sm.params.weighted,
+    "excluded_velocities_m_s": [float(v) for v in velocities[~keep]],
+}
+with open(sm.output.verdict, "w", encoding="utf-8") as handle:
+    json.dump(verdict, handle, indent=2)
+    handle.write("\n")
+logging.info("n = %.4g +- %.2g, u_t = %.4g m/s (%d points); wrote %s", fit.n, fit.n_stderr,
+             fit.u_t, len(fit.indices), sm.output.verdict)
