@@ -1,0 +1,774 @@
+"""Analysis of a velocity sweep: Richardson-Zaki fit, literature correlations, run summaries.
+
+* :func:`fit_richardson_zaki`: least squares of ln U against ln(1 - phi) for the
+  Richardson-Zaki law U = u_t (1 - phi)^n (paper eq. 10), optionally weighted by each
+  point's time-averaging uncertainty of phi.
+* Correlations of physics.md section 9 evaluated for the configured bead, fluid and pipe:
+  single-sphere terminal velocity from six drag laws (scipy root finding) and the
+  exponent n of Richardson & Zaki (1954), Garside & Al-Dibouni (1977), Khan & Richardson
+  (1989) and Rowe (1987). Values and citations live in ``config/literature.yaml``.
+* :func:`rz_comparison`: the content of ``results/richardson_zaki.json``.
+* :func:`summarize_runs`: per-run result Datasets concatenated along ``superficial_velocity``
+  (``results/summary.nc``).
+
+Everything is SI. Nothing here imports numba.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+import xarray as xr
+import yaml
+from scipy.optimize import brentq
+
+from . import __version__
+
+__all__ = [
+    "RichardsonZakiFit",
+    "fit_richardson_zaki",
+    "fit_summary",
+    "richardson_zaki_velocity",
+    "richardson_zaki_solids_fraction",
+    "BedProperties",
+    "archimedes_number",
+    "DRAG_LAWS",
+    "drag_coefficient",
+    "terminal_velocity",
+    "n_richardson_zaki_1954",
+    "n_garside_al_dibouni_1977",
+    "n_khan_richardson_1989",
+    "n_rowe_1987",
+    "richardson_zaki_correlations",
+    "load_literature",
+    "DEFAULT_LITERATURE_PATH",
+    "rz_comparison",
+    "summarize_runs",
+    "synthetic_run",
+    "SUMMARY_DIMENSION",
+]
+
+#: ``config/literature.yaml`` of the source tree (the package is installed editable).
+DEFAULT_LITERATURE_PATH = Path(__file__).resolve().parents[1] / "config" / "literature.yaml"
+#: The dimension runs are concatenated along in the summary.
+SUMMARY_DIMENSION = "superficial_velocity"
+
+
+# ======================================================================================
+# Richardson-Zaki fit
+@dataclass(frozen=True)
+class RichardsonZakiFit:
+    """Result of :func:`fit_richardson_zaki` (SI: velocities in m/s).
+
+    ``covariance`` is the 2 x 2 covariance of (n, ln u_t); ``u_t_stderr`` follows by the
+    delta method, u_t * se(ln u_t). Standard errors are NaN with fewer than 3 points.
+    ``superficial_velocity``, ``solids_fraction``, ``sigma`` are the points used;
+    ``excluded`` lists (index, reason) of input points left out.
+    """
+
+    n: float
+    n_stderr: float
+    u_t: float
+    u_t_stderr: float
+    ln_u_t: float
+    ln_u_t_stderr: float
+    covariance: tuple[tuple[float, float], tuple[float, float]]
+    r_squared: float
+    chi_squared: float
+    degrees_of_freedom: int
+    weighted: bool
+    absolute_sigma: bool
+    superficial_velocity: tuple[float, ...]
+    solids_fraction: tuple[float, ...]
+    sigma: tuple[float, ...] | None
+    indices: tuple[int, ...]
+    excluded: tuple[tuple[int, str], ...] = field(default=())
+
+    def velocity(self, phi: Any) -> Any:
+        """Fitted law U = u_t (1 - phi)^n."""
+        return richardson_zaki_velocity(phi, self.u_t, self.n)
+
+    def interval(self, k: float = 2.0) -> tuple[float, float]:
+        """n -/+ k standard errors."""
+        return (self.n - k * self.n_stderr, self.n + k * self.n_stderr)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (NaN becomes None)."""
+        points = [
+            {
+                "index": int(i),
+                "superficial_velocity": u,
+                "solids_fraction": p,
+                "solids_fraction_sigma": None if self.sigma is None else s,
+            }
+            for i, u, p, s in zip(
+                self.indices,
+                self.superficial_velocity,
+                self.solids_fraction,
+                self.sigma if self.sigma is not None else [None] * len(self.indices),
+            )
+        ]
+        return _json_clean(
+            {
+                "law": "U = u_t (1 - phi)^n",
+                "method": (
+                    "least squares of ln U on ln(1 - phi)"
+                    + (
+                        ", weights ((1 - phi)/sigma_phi)^2"
+                        + (" (absolute sigma)" if self.absolute_sigma else " (scaled by reduced chi^2)")
+                        if self.weighted
+                        else ", unweighted"
+                    )
+                ),
+                "n": self.n,
+                "n_stderr": self.n_stderr,
+                "u_t": self.u_t,
+                "u_t_stderr": self.u_t_stderr,
+                "u_t_units": "m/s",
+                "ln_u_t": self.ln_u_t,
+                "ln_u_t_stderr": self.ln_u_t_stderr,
+                "covariance_n_ln_u_t": [list(row) for row in self.covariance],
+                "r_squared": self.r_squared,
+                "chi_squared": self.chi_squared,
+                "degrees_of_freedom": self.degrees_of_freedom,
+                "weighted": self.weighted,
+                "points_used": points,
+                "points_excluded": [{"index": int(i), "reason": r} for i, r in self.excluded],
+            }
+        )
+
+
+def richardson_zaki_velocity(phi: Any, u_t: float, n: float) -> Any:
+    """U = u_t (1 - phi)^n (paper eq. 10)."""
+    return u_t * (1.0 - np.asarray(phi, dtype=float)) ** n
+
+
+def richardson_zaki_solids_fraction(U: Any, u_t: float, n: float) -> Any:
+    """phi = 1 - (U/u_t)^(1/n), the inverse of the Richardson-Zaki law."""
+    return 1.0 - (np.asarray(U, dtype=float) / u_t) ** (1.0 / n)
+
+
+def fit_richardson_zaki(
+    U: Sequence[float],
+    phi: Sequence[float],
+    sigma: Sequence[float] | None = None,
+    *,
+    absolute_sigma: bool = False,
+) -> RichardsonZakiFit:
+    """Fit U = u_t (1 - phi)^n by linear least squares of ln U against ln(1 - phi).
+
+    ``U``: superficial velocities [m/s]; ``phi``: bed-mean solids fractions; ``sigma``
+    (optional): standard uncertainty of each phi (time-averaging error). The uncertainty of
+    x = ln(1 - phi) is sigma/(1 - phi), which the model carries into ln U as
+    n sigma/(1 - phi) (effective variance), so the weights are ((1 - phi)/sigma)^2 (the
+    constant 1/n^2 does not change the estimate). By default the covariance is scaled by
+    the reduced chi^2 (as for an unweighted fit); ``absolute_sigma=True`` uses sigma as an
+    absolute uncertainty, with the fitted n in the effective variance.
+
+    Points with non-finite values, U <= 0, phi outside [0, 1) or a non-positive sigma are
+    excluded and reported. Raises ValueError with fewer than 2 usable points or fewer than
+    2 distinct phi.
+    """
+    U_arr = np.atleast_1d(np.asarray(U, dtype=float))
+    phi_arr = np.atleast_1d(np.asarray(phi, dtype=float))
+    if U_arr.shape != phi_arr.shape or U_arr.ndim != 1:
+        raise ValueError(f"U and phi must be 1-D of equal length (got {U_arr.shape}, {phi_arr.shape})")
+    sigma_arr = None
+    if sigma is not None:
+        sigma_arr = np.atleast_1d(np.asarray(sigma, dtype=float))
+        if sigma_arr.shape != U_arr.shape:
+            raise ValueError(f"sigma must match U (got {sigma_arr.shape}, {U_arr.shape})")
+    excluded: list[tuple[int, str]] = []
+    keep = np.ones(U_arr.size, dtype=bool)
+    for i in range(U_arr.size):
+        reason = None
+        if not (np.isfinite(U_arr[i]) and np.isfinite(phi_arr[i])):
+            reason = "non-finite U or phi"
+        elif U_arr[i] <= 0:
+            reason = "U <= 0"
+        elif not 0.0 <= phi_arr[i] < 1.0:
+            reason = "phi outside [0, 1)"
+        elif sigma_arr is not None and not (np.isfinite(sigma_arr[i]) and sigma_arr[i] > 0):
+            reason = "sigma not finite and positive"
+        if reason:
+            keep[i] = False
+            excluded.append((i, reason))
+    m = int(keep.sum())
+    if m < 2 or np.unique(phi_arr[keep]).size < 2:
+        raise ValueError(f"need at least 2 usable points with distinct phi (got {m})")
+    u, p = U_arr[keep], phi_arr[keep]
+    x, y = np.log1p(-p), np.log(u)
+    if sigma_arr is None:
+        w = np.ones(m)
+    else:
+        w = ((1.0 - p) / sigma_arr[keep]) ** 2
+    X = np.column_stack([x, np.ones(m)])
+    normal = X.T @ (w[:, None] * X)
+    beta = np.linalg.solve(normal, X.T @ (w * y))
+    n, ln_ut = float(beta[0]), float(beta[1])
+    resid = y - X @ beta
+    dof = m - 2
+    wrss = float(np.sum(w * resid**2))
+    y_bar = np.sum(w * y) / np.sum(w)
+    ss_tot = float(np.sum(w * (y - y_bar) ** 2))
+    r_squared = 1.0 - wrss / ss_tot if ss_tot > 0 else float("nan")
+    inv = np.linalg.inv(normal)
+    chi2 = float("nan")
+    if sigma_arr is not None and absolute_sigma:
+        # effective variance of ln U: (n sigma / (1 - phi))^2 = w^-1 n^2
+        scale = 1.0 / n**2 if n != 0 else float("nan")
+        cov = inv / scale if np.isfinite(scale) else np.full((2, 2), np.nan)
+        chi2 = wrss * scale
+    elif dof > 0:
+        cov = inv * (wrss / dof)
+        if sigma_arr is not None:
+            chi2 = wrss / n**2 if n != 0 else float("nan")
+    else:
+        cov = np.full((2, 2), np.nan)
+    n_se = float(math.sqrt(cov[0, 0])) if np.isfinite(cov[0, 0]) else float("nan")
+    ln_se = float(math.sqrt(cov[1, 1])) if np.isfinite(cov[1, 1]) else float("nan")
+    u_t = math.exp(ln_ut)
+    return RichardsonZakiFit(
+        n=n,
+        n_stderr=n_se,
+        u_t=u_t,
+        u_t_stderr=u_t * ln_se,
+        ln_u_t=ln_ut,
+        ln_u_t_stderr=ln_se,
+        covariance=((float(cov[0, 0]), float(cov[0, 1])), (float(cov[1, 0]), float(cov[1, 1]))),
+        r_squared=float(r_squared),
+        chi_squared=chi2,
+        degrees_of_freedom=dof,
+        weighted=sigma_arr is not None,
+        absolute_sigma=bool(absolute_sigma and sigma_arr is not None),
+        superficial_velocity=tuple(float(v) for v in u),
+        solids_fraction=tuple(float(v) for v in p),
+        sigma=None if sigma_arr is None else tuple(float(v) for v in sigma_arr[keep]),
+        indices=tuple(int(i) for i in np.flatnonzero(keep)),
+        excluded=tuple(excluded),
+    )
+
+
+def fit_summary(
+    summary: xr.Dataset,
+    *,
+    weighted: bool = True,
+    velocity: str = "imposed",
+    absolute_sigma: bool = False,
+) -> RichardsonZakiFit:
+    """Fit the Richardson-Zaki law to a :func:`summarize_runs` Dataset.
+
+    ``velocity="imposed"`` uses the ``superficial_velocity`` coordinate (the paper's U);
+    ``"measured"`` uses ``superficial_velocity_measured``. ``weighted`` uses
+    ``bed_mean_solids_fraction_std`` when present.
+    """
+    if velocity == "imposed":
+        U = summary[SUMMARY_DIMENSION].values
+    elif velocity == "measured":
+        U = summary["superficial_velocity_measured"].values
+    else:
+        raise ValueError(f"velocity = {velocity!r}: must be 'imposed' or 'measured'")
+    phi = summary["bed_mean_solids_fraction"].values
+    sigma = None
+    if weighted and "bed_mean_solids_fraction_std" in summary:
+        sigma = summary["bed_mean_solids_fraction_std"].values
+    return fit_richardson_zaki(U, phi, sigma, absolute_sigma=absolute_sigma)
+
+
+# ======================================================================================
+# Correlations (physics.md 9)
+@dataclass(frozen=True)
+class BedProperties:
+    """The SI properties the correlations need: bead diameter d [m], densities [kg/m3],
+    kinematic viscosity nu [m2/s], gravity g [m/s2], pipe diameter D [m], bead count."""
+
+    d: float = 2e-3
+    rho_p: float = 2540.0
+    rho_f: float = 1000.0
+    nu: float = 1e-6
+    g: float = 9.81
+    D: float = 0.1016
+    count: int = 45000
+
+    @classmethod
+    def from_config(cls, cfg: Any) -> "BedProperties":
+        """From a :class:`solver.config.Config` (or anything ``load_config`` accepts)."""
+        from .config import Config, load_config
+
+        if not isinstance(cfg, Config):
+            cfg = load_config(cfg)
+        return cls(
+            d=2.0 * cfg.particles.radius,
+            rho_p=cfg.particles.density,
+            rho_f=cfg.fluid.density,
+            nu=cfg.fluid.kinematic_viscosity,
+            g=cfg.gravity,
+            D=cfg.pipe.diameter,
+            count=cfg.particles.count,
+        )
+
+    @property
+    def archimedes(self) -> float:
+        return archimedes_number(self.d, self.rho_p, self.rho_f, self.nu, self.g)
+
+    @property
+    def solid_height(self) -> float:
+        """Height [m] of the beads' volume spread over the pipe section (H = this / phi)."""
+        return self.count * math.pi * self.d**3 / 6.0 / (math.pi * self.D**2 / 4.0)
+
+
+def archimedes_number(d: float, rho_p: float, rho_f: float, nu: float, g: float) -> float:
+    """Ar = g d^3 (rho_p/rho_f - 1) / nu^2 (1.209e5 for the paper's bead; physics.md 9)."""
+    return g * d**3 * (rho_p / rho_f - 1.0) / nu**2
+
+
+def _cd_schiller_naumann(Re):
+    # the model's own law (physics.md 4.1): 24/Re below 0.5, 0.44 from 1000
+    if Re < 0.5:
+        return 24.0 / Re
+    if Re < 1000.0:
+        return 24.0 / Re * (1.0 + 0.15 * Re**0.687)
+    return 0.44
+
+
+def _cd_clift_gauvin(Re):
+    return 24.0 / Re * (1.0 + 0.152 * Re**0.677) + 0.417 / (1.0 + 5070.0 * Re**-0.94)
+
+
+def _cd_brown_lawler(Re):
+    return 24.0 / Re * (1.0 + 0.150 * Re**0.681) + 0.407 / (1.0 + 8710.0 / Re)
+
+
+def _cd_morrison(Re):
+    a, b = Re / 5.0, Re / 263000.0
+    return 24.0 / Re + 2.6 * a / (1.0 + a**1.52) + 0.411 * b**-7.94 / (1.0 + b**-8.0) + Re**0.8 / 461000.0
+
+
+def _cd_khan_richardson(Re):
+    return (2.49 * Re**-0.328 + 0.34 * Re**0.067) ** 3.18
+
+
+_MORSI_ALEXANDER = (  # (upper Re, a1, a2, a3): C_D = a1/Re + a2/Re^2 + a3
+    (0.1, 24.0, 0.0, 0.0),
+    (1.0, 22.73, 0.0903, 3.69),
+    (10.0, 29.1667, -3.8889, 1.222),
+    (100.0, 46.5, -116.67, 0.6167),
+    (1000.0, 98.33, -2778.0, 0.3644),
+    (5000.0, 148.62, -4.75e4, 0.357),
+    (10000.0, -490.546, 57.87e4, 0.46),
+    (math.inf, -1662.5, 5.4167e6, 0.5191),
+)
+
+
+def _cd_morsi_alexander(Re):
+    for upper, a1, a2, a3 in _MORSI_ALEXANDER:
+        if Re < upper:
+            return a1 / Re + a2 / Re**2 + a3
+    raise AssertionError("unreachable")
+
+
+#: Single-sphere drag laws C_D(Re) (forms as in CalebBell/fluids ``fluids/drag.py``).
+DRAG_LAWS: dict[str, Callable[[float], float]] = {
+    "schiller_naumann": _cd_schiller_naumann,
+    "clift_gauvin": _cd_clift_gauvin,
+    "brown_lawler": _cd_brown_lawler,
+    "morrison": _cd_morrison,
+    "khan_richardson_1987": _cd_khan_richardson,
+    "morsi_alexander": _cd_morsi_alexander,
+}
+
+
+def drag_coefficient(Re: float, law: str = "schiller_naumann") -> float:
+    """C_D of a smooth sphere at particle Reynolds number Re > 0."""
+    try:
+        return DRAG_LAWS[law](float(Re))
+    except KeyError:
+        raise ValueError(f"law = {law!r}: must be one of {', '.join(DRAG_LAWS)}") from None
+
+
+def terminal_velocity(
+    d: float, rho_p: float, rho_f: float, nu: float, g: float, law: str = "schiller_naumann"
+) -> tuple[float, float]:
+    """Single-sphere terminal velocity u_t [m/s] and Re_t = u_t d / nu in unbounded fluid.
+
+    Solves the force balance C_D(Re) Re^2 = (4/3) Ar (Ar of :func:`archimedes_number`)
+    for Re with Brent's method (scipy.optimize.brentq) on a bracket 1e-10..1e8.
+    Schiller-Naumann for the paper's bead: 0.2717 m/s, Re_t = 543 (physics.md 9).
+    """
+    if not rho_p > rho_f:
+        raise ValueError(f"rho_p = {rho_p}: must exceed rho_f = {rho_f} for a settling sphere")
+    target = 4.0 / 3.0 * archimedes_number(d, rho_p, rho_f, nu, g)
+
+    def balance(log_re):
+        Re = math.exp(log_re)
+        return math.log(drag_coefficient(Re, law) * Re**2) - math.log(target)
+
+    log_re = brentq(balance, math.log(1e-10), math.log(1e8), xtol=1e-14, rtol=1e-14, maxiter=500)
+    Re_t = math.exp(log_re)
+    return Re_t * nu / d, Re_t
+
+
+def n_richardson_zaki_1954(Re_t: float, d_over_D: float) -> float:
+    """Richardson & Zaki (1954) exponent, with their wall term below Re_t = 200."""
+    if Re_t < 0.2:
+        return 4.65 + 19.5 * d_over_D
+    if Re_t < 1.0:
+        return (4.35 + 17.5 * d_over_D) * Re_t**-0.03
+    if Re_t < 200.0:
+        return (4.45 + 18.0 * d_over_D) * Re_t**-0.1
+    if Re_t < 500.0:
+        return 4.45 * Re_t**-0.1
+    return 2.39
+
+
+def n_garside_al_dibouni_1977(Re_t: float) -> float:
+    """Garside & Al-Dibouni (1977): (5.1 - n)/(n - 2.7) = 0.1 Re_t^0.9."""
+    a = 0.1 * Re_t**0.9
+    return (5.1 + 2.7 * a) / (1.0 + a)
+
+
+def n_khan_richardson_1989(Ar: float, d_over_D: float, wall_factor: float = 1.24) -> float:
+    """Khan & Richardson (1989): (4.8 - n)/(n - 2.4) = 0.043 Ar^0.57 [1 - 1.24 (d/D)^0.27].
+
+    ``wall_factor=0`` gives the unbounded value (2.47 for the paper's bead; 2.52 with the
+    wall term). physics.md 9 explains why 1.24, not 2.4, is taken as the published factor.
+    """
+    a = 0.043 * Ar**0.57 * (1.0 - wall_factor * d_over_D**0.27)
+    return (4.8 + 2.4 * a) / (1.0 + a)
+
+
+def n_rowe_1987(Re_t: float) -> float:
+    """Rowe (1987): (4.7 - n)/(n - 2.35) = 0.175 Re_t^0.75, n = (4.7 + 0.41 Re^0.75)/(1 + 0.175 Re^0.75)."""
+    a = 0.175 * Re_t**0.75
+    return (4.7 + 2.35 * a) / (1.0 + a)
+
+
+def richardson_zaki_correlations(
+    bed: BedProperties | Any = None, drag_law: str = "schiller_naumann"
+) -> dict[str, Any]:
+    """Terminal velocities and correlation exponents for a bead, fluid and pipe.
+
+    ``bed`` is a :class:`BedProperties`, a Config (or a path/dict for ``load_config``), or
+    None for the paper's case. Re_t for the n-correlations comes from ``drag_law``
+    (default Schiller-Naumann, the model's own law). Returns a JSON-ready dict.
+    """
+    if bed is None:
+        bed = BedProperties()
+    elif not isinstance(bed, BedProperties):
+        bed = BedProperties.from_config(bed)
+    Ar = bed.archimedes
+    d_over_D = bed.d / bed.D
+    terminal = {}
+    for law in DRAG_LAWS:
+        u_t, Re_t = terminal_velocity(bed.d, bed.rho_p, bed.rho_f, bed.nu, bed.g, law)
+        terminal[law] = {"u_t": u_t, "Re_t": Re_t}
+    u_t, Re_t = terminal[drag_law]["u_t"], terminal[drag_law]["Re_t"]
+    n_values = {
+        "richardson_zaki_1954": n_richardson_zaki_1954(Re_t, d_over_D),
+        "garside_al_dibouni_1977": n_garside_al_dibouni_1977(Re_t),
+        "khan_richardson_1989": n_khan_richardson_1989(Ar, d_over_D),
+        "rowe_1987": n_rowe_1987(Re_t),
+    }
+    return {
+        "bed": {
+            "particle_diameter": bed.d,
+            "particle_density": bed.rho_p,
+            "fluid_density": bed.rho_f,
+            "kinematic_viscosity": bed.nu,
+            "gravity": bed.g,
+            "pipe_diameter": bed.D,
+            "particle_count": bed.count,
+        },
+        "archimedes_number": Ar,
+        "d_over_D": d_over_D,
+        "drag_law_for_Re_t": drag_law,
+        "u_t": u_t,
+        "Re_t": Re_t,
+        "terminal_velocity": terminal,
+        "n": n_values,
+        "n_khan_richardson_1989_without_wall_term": n_khan_richardson_1989(Ar, d_over_D, 0.0),
+    }
+
+
+# ======================================================================================
+# Literature and the verdict
+def load_literature(source: str | os.PathLike | Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The literature data file (default ``config/literature.yaml``) as a dict."""
+    if isinstance(source, Mapping):
+        data = dict(source)
+    else:
+        path = Path(source) if source is not None else DEFAULT_LITERATURE_PATH
+        with open(path, encoding="utf-8") as handle:
+            data = yaml.safe_load(handle)
+    for section in ("richardson_zaki_references", "richardson_zaki_correlations"):
+        if section not in data:
+            raise ValueError(f"literature data: missing section {section!r}")
+    return data
+
+
+def rz_comparison(
+    fit: RichardsonZakiFit,
+    bed: BedProperties | Any = None,
+    literature: str | os.PathLike | Mapping[str, Any] | None = None,
+    *,
+    drag_law: str = "schiller_naumann",
+    k_sigma: float = 2.0,
+) -> dict[str, Any]:
+    """Build the ``results/richardson_zaki.json`` content: the fit and its comparison.
+
+    For every reference exponent (``richardson_zaki_references`` of the literature file:
+    Zenit et al. 2.4, the paper's 2.15) and every correlation evaluated for ``bed``
+    (Richardson-Zaki 1954, Garside-Al-Dibouni, Khan-Richardson, Rowe): the difference
+    n_fit - n_ref, that difference in standard errors, and whether n_ref lies within the
+    fit's ``k_sigma`` (2) standard-error interval. The fitted u_t is compared with the
+    single-sphere u_t of ``drag_law``. A fit without a standard error (2 points) gives
+    ``within_interval: null``.
+    """
+    lit = load_literature(literature)
+    corr = richardson_zaki_correlations(bed, drag_law=drag_law)
+    lo, hi = fit.interval(k_sigma)
+    have_se = math.isfinite(fit.n_stderr)
+
+    def compare(n_ref):
+        diff = fit.n - n_ref
+        return {
+            "difference": diff,
+            "difference_in_stderr": diff / fit.n_stderr if have_se and fit.n_stderr > 0 else None,
+            "within_interval": bool(lo <= n_ref <= hi) if have_se else None,
+        }
+
+    references = []
+    for ref in lit["richardson_zaki_references"]:
+        references.append(
+            {"key": ref["key"], "label": ref.get("label", ref["key"]), "kind": ref.get("kind", "reference"),
+             "n": float(ref["n"]), "citation": ref.get("citation", ""), **compare(float(ref["n"]))}
+        )
+    for entry in lit["richardson_zaki_correlations"]:
+        key = entry["key"]
+        if key not in corr["n"]:
+            raise ValueError(f"literature correlation {key!r}: no implementation in solver.analysis")
+        n_ref = corr["n"][key]
+        references.append(
+            {"key": key, "label": entry.get("label", key), "kind": "correlation", "n": n_ref,
+             "formula": entry.get("formula", ""), "citation": entry.get("citation", ""),
+             **compare(n_ref)}
+        )
+    zenit = next((r for r in references if r["key"] == "zenit_1997"), None)
+    target = lit.get("target_n_range")
+    u_t_model = corr["u_t"]
+    result = {
+        "fit": fit.to_dict(),
+        "interval_k_sigma": k_sigma,
+        "n_interval": [lo, hi] if have_se else None,
+        "references": references,
+        "correlations": corr,
+        "terminal_velocity_comparison": {
+            "drag_law": drag_law,
+            "u_t_single_sphere": u_t_model,
+            "u_t_fit": fit.u_t,
+            "relative_difference": fit.u_t / u_t_model - 1.0,
+            "reference": lit.get("terminal_velocity_reference"),
+        },
+        "verdict": {
+            "n": fit.n,
+            "n_stderr": fit.n_stderr,
+            "zenit_2_4_within_interval": None if zenit is None else zenit["within_interval"],
+            "target_n_range": target,
+            "n_in_target_range": None if target is None else bool(target[0] <= fit.n <= target[1]),
+        },
+        "provenance": {
+            "solver_version": __version__,
+            "date_created": _utc_now(),
+            "literature_file": str(literature) if isinstance(literature, (str, os.PathLike))
+            else ("mapping" if literature is not None else str(DEFAULT_LITERATURE_PATH)),
+        },
+    }
+    return _json_clean(result)
+
+
+# ======================================================================================
+# Summary of a sweep
+def summarize_runs(
+    datasets: Iterable[xr.Dataset | str | os.PathLike],
+    *,
+    profile_dims: Sequence[str] = ("z", "r"),
+    sources: Sequence[str] | None = None,
+) -> xr.Dataset:
+    """Concatenate per-run result Datasets along a ``superficial_velocity`` dimension.
+
+    Each run (a Dataset or a netCDF path) must hold the scalar ``superficial_velocity``
+    [m/s] (imposed); it becomes the coordinate, sorted ascending (duplicates are an error).
+    Kept: every data variable whose dimensions are a subset of ``profile_dims`` (scalars
+    such as ``bed_mean_solids_fraction``, ``bed_mean_solids_fraction_std``,
+    ``bed_pressure_drop``, ``superficial_velocity_measured``, and profiles
+    ``solids_fraction_axial(z)``, ``solids_fraction(z, r)``, ...), with their attributes;
+    time series and snapshots are left in the run files. Runs on different grids are
+    outer-joined (NaN where a run has no value). Per-run provenance becomes string
+    variables ``run_source``, ``run_git_commit``, ``run_date_created``,
+    ``run_config_json``; global attributes record how the summary was made.
+    """
+    items = list(datasets)
+    if not items:
+        raise ValueError("summarize_runs: no runs given")
+    if sources is not None and len(sources) != len(items):
+        raise ValueError("summarize_runs: sources must match datasets")
+    allowed = set(profile_dims)
+    pieces, velocities, names = [], [], []
+    for index, item in enumerate(items):
+        if isinstance(item, xr.Dataset):
+            ds, name = item, (sources[index] if sources else f"dataset[{index}]")
+        else:
+            with xr.open_dataset(item) as opened:
+                ds = opened.load()
+            name = sources[index] if sources else str(item)
+        if SUMMARY_DIMENSION not in ds or ds[SUMMARY_DIMENSION].ndim != 0:
+            raise ValueError(f"{name}: needs a scalar variable {SUMMARY_DIMENSION!r} (m/s)")
+        U = float(ds[SUMMARY_DIMENSION].values)
+        keep = [v for v, da in ds.data_vars.items() if v != SUMMARY_DIMENSION and set(da.dims) <= allowed]
+        piece = ds[keep].copy()
+        piece = piece.drop_vars([c for c in piece.coords if not set(piece[c].dims) <= allowed])
+        attrs = ds.attrs
+        for var, key in (("run_git_commit", "git_commit"), ("run_date_created", "date_created"),
+                         ("run_config_json", "config_json")):
+            piece[var] = xr.DataArray(str(attrs.get(key, "")))
+        piece["run_source"] = xr.DataArray(name)
+        piece = piece.expand_dims({SUMMARY_DIMENSION: [U]})
+        pieces.append(piece)
+        velocities.append(U)
+        names.append(name)
+    duplicates = sorted({u for u in velocities if velocities.count(u) > 1})
+    if duplicates:
+        raise ValueError(f"summarize_runs: duplicate superficial_velocity {duplicates} m/s")
+    summary = xr.concat(pieces, dim=SUMMARY_DIMENSION, join="outer", combine_attrs="drop_conflicts",
+                        data_vars="all", coords="different", compat="equals")
+    summary = summary.sortby(SUMMARY_DIMENSION)
+    u_attrs = {"units": "m/s", "long_name": "imposed superficial velocity"}
+    first_u = pieces[0][SUMMARY_DIMENSION]
+    summary[SUMMARY_DIMENSION].attrs = {**u_attrs, **{k: v for k, v in first_u.attrs.items() if k in u_attrs}}
+    for var, long_name in (("run_source", "result file of the run"), ("run_git_commit", "solver commit of the run"),
+                           ("run_date_created", "creation date of the run file (UTC)"),
+                           ("run_config_json", "full configuration of the run (JSON)")):
+        summary[var].attrs = {"long_name": long_name}
+    summary.attrs = {
+        "title": "fluidbed: summary of a superficial-velocity sweep",
+        "Conventions": "CF-1.10",
+        "source_runs": json.dumps(names),
+        "run_count": len(pieces),
+        "solver_version": __version__,
+        "git_commit": _git_commit(),
+        "date_created": _utc_now(),
+        "created_by": "solver.analysis.summarize_runs",
+    }
+    return summary
+
+
+def synthetic_run(
+    U: float,
+    u_t: float = 0.2717,
+    n: float = 2.4,
+    *,
+    bed: BedProperties | None = None,
+    nz: int = 128,
+    domain_height: float = 0.4961,
+    n_radial: int = 8,
+    n_plane: int = 26,
+    snapshot_times: Sequence[float] = (5.0, 10.0),
+    phi_std: float = 0.004,
+    seed: int = 0,
+) -> xr.Dataset:
+    """A run-file-shaped Dataset whose bed obeys U = u_t (1 - phi)^n exactly (for tests, demos).
+
+    Same variable names, dimensions and SI units as a ``fluidbed run`` result (see
+    ``docs/config.md``): scalars ``superficial_velocity``, ``bed_mean_solids_fraction``
+    (= 1 - (U/u_t)^(1/n)), ``bed_mean_solids_fraction_std``, ``bed_pressure_drop`` (buoyant
+    weight per area), ``superficial_velocity_measured`` (= U); profiles
+    ``solids_fraction_axial(z)``, ``solids_fraction(z, r)`` (a bed of height
+    solid_height/phi, smoothed top, central low-concentration core of -30 %),
+    ``fluid_velocity_z(z, r)``; time series ``bed_height(time)``; and
+    ``snapshot_solids_fraction(snapshot_time, x, z)`` with random bubbles (``seed``).
+    The axial grid is ``nz`` layers over ``domain_height`` [m], the same for every U.
+    """
+    bed = bed or BedProperties()
+    rng = np.random.default_rng(seed)
+    phi_bed = float(richardson_zaki_solids_fraction(U, u_t, n))
+    height = bed.solid_height / phi_bed
+    R = bed.D / 2.0
+    z = (np.arange(nz) + 0.5) * (domain_height / nz)
+    r_edges = np.sqrt(np.linspace(0.0, 1.0, n_radial + 1)) * R  # equal-area rings
+    r = 0.5 * (r_edges[:-1] + r_edges[1:])
+    top = 0.5 * (1.0 - np.tanh((z - height) / (0.05 * height)))
+    shape_r = 1.0 - 0.3 * np.exp(-((r / (0.45 * R)) ** 2))
+    shape_r /= shape_r.mean()  # equal-area rings: the section mean stays phi_bed
+    phi_zr = phi_bed * top[:, None] * shape_r[None, :]
+    axial = phi_zr.mean(axis=1)
+    x = (np.arange(n_plane) - (n_plane - 1) / 2.0) * (bed.D / n_plane)
+    snaps = []
+    for _ in snapshot_times:
+        field = phi_bed * top[None, :] * (1.0 - 0.3 * np.exp(-((x[:, None] / (0.45 * R)) ** 2)))
+        for _bubble in range(4):
+            xc, zc = rng.uniform(-0.5 * R, 0.5 * R), rng.uniform(0.2, 0.9) * height
+            field *= 1.0 - 0.6 * np.exp(-((x[:, None] - xc) ** 2 + (z[None, :] - zc) ** 2) / (0.2 * R) ** 2)
+        snaps.append(np.clip(field + rng.normal(0.0, 0.01, field.shape), 0.0, 0.62))
+    time = np.linspace(5.0, 10.0, 51)
+    g_buoyant = (bed.rho_p - bed.rho_f) * bed.g * bed.solid_height
+    ds = xr.Dataset(
+        {
+            "superficial_velocity": ((), U, {"units": "m/s", "long_name": "imposed superficial velocity"}),
+            "bed_mean_solids_fraction": ((), phi_bed, {"units": "1", "long_name": "bed-mean solids fraction"}),
+            "bed_mean_solids_fraction_std": ((), phi_std, {"units": "1", "long_name": "standard error of the bed-mean solids fraction"}),
+            "bed_pressure_drop": ((), g_buoyant, {"units": "Pa", "long_name": "pressure drop across the bed"}),
+            "superficial_velocity_measured": ((), U, {"units": "m/s", "long_name": "measured superficial velocity in the bed"}),
+            "solids_fraction_axial": (("z",), axial, {"units": "1", "long_name": "section-averaged solids fraction"}),
+            "solids_fraction": (("z", "r"), phi_zr, {"units": "1", "long_name": "time-averaged solids fraction"}),
+            "fluid_velocity_z": (("z", "r"), U / (1.0 - phi_zr), {"units": "m/s", "long_name": "axial fluid velocity"}),
+            "bed_height": (("time",), height * (1.0 + 0.02 * rng.standard_normal(time.size)), {"units": "m", "long_name": "bed height"}),
+            "snapshot_solids_fraction": (("snapshot_time", "x", "z"), np.array(snaps), {"units": "1", "long_name": "solids fraction on the central plane"}),
+        },
+        coords={
+            "z": ("z", z, {"units": "m", "long_name": "height above the inlet screen"}),
+            "r": ("r", r, {"units": "m", "long_name": "radial distance from the axis (bin centre)"}),
+            "x": ("x", x, {"units": "m", "long_name": "position across the central plane"}),
+            "time": ("time", time, {"units": "s", "long_name": "simulated time"}),
+            "snapshot_time": ("snapshot_time", np.asarray(snapshot_times, dtype=float), {"units": "s", "long_name": "snapshot time"}),
+        },
+        attrs={"title": "synthetic fluidized-bed run (solver.analysis.synthetic_run)",
+               "git_commit": "synthetic", "date_created": _utc_now(),
+               "config_json": json.dumps({"inlet": {"superficial_velocity": U}})},
+    )
+    return ds
+
+
+# ======================================================================================
+def _utc_now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def _git_commit() -> str:
+    try:
+        from .io import git_commit
+    except ImportError:  # pragma: no cover - io is optional for the analysis
+        return "unknown"
+    return git_commit()
+
+
+def _json_clean(value: Any) -> Any:
+    """Recursively turn numpy scalars to Python and NaN/inf to None (strict JSON)."""
+    if isinstance(value, Mapping):
+        return {str(k): _json_clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_clean(v) for v in value]
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    return value
