@@ -28,6 +28,16 @@ keep = ~np.isclose(velocities[:, None], np.asarray(excluded)[None, :], rtol=0, a
 fit = fit_summary(summary.isel({SUMMARY_DIMENSION: keep}), weighted=sm.params.weighted)
 verdict = rz_comparison(fit, BedProperties.from_config(sm.params.run_config),
                         literature=sm.input.literature)
+# point indices refer to the whole summary (the figure draws the excluded points open)
+kept = np.flatnonzero(keep)
+for point in verdict["fit"]["points_used"]:
+    point["index"] = int(kept[point["index"]])
+for point in verdict["fit"]["points_excluded"]:
+    point["index"] = int(kept[point["index"]])
+verdict["fit"]["points_excluded"] += [
+    {"index": int(i), "reason": "excluded by the campaign config (fit.exclude_velocities)"}
+    for i in np.flatnonzero(~keep)
+]
 verdict["workflow"] = {
     "summary": sm.input.summary,
     "weighted": sm.params.weighted,
