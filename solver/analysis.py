@@ -711,11 +711,11 @@ def synthetic_run(
     x = (np.arange(n_plane) - (n_plane - 1) / 2.0) * (bed.D / n_plane)
     snaps = []
     for _ in snapshot_times:
-        field = phi_bed * top[None, :] * (1.0 - 0.3 * np.exp(-((x[:, None] / (0.45 * R)) ** 2)))
+        plane = phi_bed * top[None, :] * (1.0 - 0.3 * np.exp(-((x[:, None] / (0.45 * R)) ** 2)))
         for _bubble in range(4):
             xc, zc = rng.uniform(-0.5 * R, 0.5 * R), rng.uniform(0.2, 0.9) * height
-            field *= 1.0 - 0.6 * np.exp(-((x[:, None] - xc) ** 2 + (z[None, :] - zc) ** 2) / (0.2 * R) ** 2)
-        snaps.append(np.clip(field + rng.normal(0.0, 0.01, field.shape), 0.0, 0.62))
+            plane *= 1.0 - 0.6 * np.exp(-((x[:, None] - xc) ** 2 + (z[None, :] - zc) ** 2) / (0.2 * R) ** 2)
+        snaps.append(np.clip(plane * (1.0 + rng.normal(0.0, 0.08, plane.shape)), 0.0, 0.62))
     time = np.linspace(5.0, 10.0, 51)
     g_buoyant = (bed.rho_p - bed.rho_f) * bed.g * bed.solid_height
     ds = xr.Dataset(

@@ -1,0 +1,114 @@
+"""Every figure renders from synthetic Datasets to non-trivial PNG and PDF files."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+from matplotlib.figure import Figure
+
+from solver import plotting
+from solver.analysis import fit_summary, rz_comparison, summarize_runs, synthetic_run
+
+VELOCITIES = [0.06, 0.0945, 0.1525, 0.1814, 0.22]
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return [synthetic_run(U, u_t=0.27, n=2.3, seed=i, nz=48, n_plane=16) for i, U in enumerate(VELOCITIES)]
+
+
+@pytest.fixture(scope="module")
+def summary(runs):
+    return summarize_runs(runs)
+
+
+def _check_files(base, min_png=20_000, min_pdf=5_000):
+    png, pdf = base.with_suffix(".png"), base.with_suffix(".pdf")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert pdf.read_bytes()[:5] == b"%PDF-"
+    assert png.stat().st_size > min_png and pdf.stat().st_size > min_pdf
+
+
+def _texts(fig):
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    return ax.get_xlabel(), ax.get_ylabel(), [] if legend is None else [t.get_text() for t in legend.get_texts()]
+
+
+def test_fluidization_figure_from_the_json_verdict(tmp_path, summary):
+    verdict = json.loads(json.dumps(rz_comparison(fit_summary(summary))))  # as the workflow reads it
+    fig = plotting.plot_fluidization(summary, verdict, path=tmp_path / "fluidization.png")
+    assert isinstance(fig, Figure)
+    _check_files(tmp_path / "fluidization")
+    xlabel, ylabel, legend = _texts(fig)
+    assert "(-)" in xlabel and "(cm/s)" in ylabel
+    joined = " ".join(legend)
+    for fragment in ("n = 2.40", "n = 2.15", "Garside", "Rowe", "Khan", "fit: n = 2.30", "simulation"):
+        assert fragment in joined, joined
+    ax = fig.axes[0]
+    # 6 reference laws + the fitted law
+    assert len(ax.get_lines()) >= 7
+
+
+def test_fluidization_figure_from_points_and_a_fit_object(tmp_path, summary):
+    U = summary["superficial_velocity"].values
+    phi = summary["bed_mean_solids_fraction"].values
+    fit = fit_summary(summary.isel(superficial_velocity=slice(1, None)))
+    fig = plotting.plot_fluidization((U, phi, np.full(U.size, 0.01)), fit, path=tmp_path / "f2",
+                                     reference_u_t="fit")
+    _check_files(tmp_path / "f2")
+    assert any("not fitted" in t for t in _texts(fig)[2])
+
+
+def test_axial_profiles_one_line_per_run(tmp_path, summary):
+    fig = plotting.plot_axial_profiles(summary, tmp_path / "axial")
+    _check_files(tmp_path / "axial")
+    xlabel, ylabel, legend = _texts(fig)
+    assert "(cm)" in ylabel and "solids fraction" in xlabel
+    assert legend == [f"U = {100 * U:.2f} cm/s" for U in VELOCITIES]
+
+
+def test_radial_profiles_show_the_central_dip(tmp_path, summary):
+    fig = plotting.plot_radial_profiles(summary, tmp_path / "radial")
+    _check_files(tmp_path / "radial")
+    rel = fig.axes[1]
+    for line in rel.get_lines()[: len(VELOCITIES)]:
+        y = line.get_ydata()
+        assert y[0] < 0.9 < 1.0 < y[-1]  # low-concentration core, normalised by the section mean
+    assert "(cm)" in fig.axes[0].get_xlabel()
+
+
+def test_snapshots_one_panel_per_run(tmp_path, runs):
+    fig = plotting.plot_snapshots(runs[1:4], tmp_path / "snapshots", time=5.0)
+    _check_files(tmp_path / "snapshots")
+    panels = [ax for ax in fig.axes if ax.images]
+    assert len(panels) == 3
+    assert [ax.get_title().splitlines()[0] for ax in panels] == ["U = 9.45 cm/s", "U = 15.25 cm/s", "U = 18.14 cm/s"]
+    assert all("t = 5.00 s" in ax.get_title() for ax in panels)
+    image = panels[0].images[0].get_array()
+    assert image.shape == (runs[1].sizes["z"], runs[1].sizes["x"])  # z vertical, x horizontal
+
+
+def test_snapshot_dims_in_any_order_and_single_dataset(runs):
+    ds = runs[2].copy()
+    ds[plotting.SNAPSHOT_VARIABLE] = ds[plotting.SNAPSHOT_VARIABLE].transpose("z", "snapshot_time", "x")
+    fig = plotting.plot_snapshots(ds)
+    assert len([ax for ax in fig.axes if ax.images]) == 1
+
+
+def test_missing_variables_are_named(runs, summary):
+    with pytest.raises(ValueError, match=plotting.SNAPSHOT_VARIABLE):
+        plotting.plot_snapshots(runs[0].drop_vars(plotting.SNAPSHOT_VARIABLE))
+    with pytest.raises(ValueError, match="solids_fraction_axial"):
+        plotting.plot_axial_profiles(summary.drop_vars("solids_fraction_axial"))
+    with pytest.raises(ValueError, match="solids_fraction"):
+        plotting.plot_radial_profiles(xr.Dataset(coords={"superficial_velocity": [0.1]}))
+
+
+def test_save_figure_writes_both_formats(tmp_path):
+    fig = Figure()
+    fig.subplots().plot([0, 1], [1, 0])
+    written = plotting.save_figure(fig, tmp_path / "sub" / "x.pdf")
+    assert [p.name for p in written] == ["x.png", "x.pdf"]
+    assert plotting.save_figure(fig, None) == []
