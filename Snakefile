@@ -21,6 +21,17 @@ include: "workflow/rules/analyse.smk"
 include: "workflow/rules/plots.smk"
 
 
+# On a cluster (profiles/slurm) only the simulations are batch jobs; the rest takes seconds.
+localrules:
+    all,
+    summarize,
+    fit,
+    plot_fluidization,
+    plot_axial_profiles,
+    plot_radial_profiles,
+    plot_snapshots,
+
+
 rule all:
     input:
         run_files(),
