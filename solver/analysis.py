@@ -688,8 +688,10 @@ def synthetic_run(
     Same variable names, dimensions and SI units as a ``fluidbed run`` result (see
     ``docs/config.md``): scalars ``superficial_velocity``, ``bed_mean_solids_fraction``
     (= 1 - (U/u_t)^(1/n)), ``bed_mean_solids_fraction_std``, ``bed_pressure_drop`` (buoyant
-    weight per area), ``superficial_velocity_measured`` (= U); profiles
-    ``solids_fraction_axial(z)``, ``solids_fraction(z, r)`` (a bed of height
+    weight per area, also ``bed_buoyant_weight_per_area``), ``superficial_velocity_measured``
+    (= U), ``mean_bed_height`` (solid height / phi); profiles
+    ``solids_fraction_axial(z)``, ``solids_fraction(z, r)`` (``r`` with a ``bin_edges``
+    attribute of equal-area rings; a bed of height
     solid_height/phi, smoothed top, central low-concentration core of -30 %),
     ``fluid_velocity_z(z, r)``; time series ``bed_height(time)``; and
     ``snapshot_solids_fraction(snapshot_time, x, z)`` with random bubbles (``seed``).
@@ -723,7 +725,10 @@ def synthetic_run(
             "superficial_velocity": ((), U, {"units": "m/s", "long_name": "imposed superficial velocity"}),
             "bed_mean_solids_fraction": ((), phi_bed, {"units": "1", "long_name": "bed-mean solids fraction"}),
             "bed_mean_solids_fraction_std": ((), phi_std, {"units": "1", "long_name": "standard error of the bed-mean solids fraction"}),
-            "bed_pressure_drop": ((), g_buoyant, {"units": "Pa", "long_name": "pressure drop across the bed"}),
+            "bed_pressure_drop": ((), g_buoyant, {"units": "Pa", "long_name": "pressure drop across the bed",
+                                                  "layers": np.array([1, int(nz * 1.25 * height / domain_height) + 3])}),
+            "bed_buoyant_weight_per_area": ((), g_buoyant, {"units": "Pa", "long_name": "buoyant weight of the beads per section area"}),
+            "mean_bed_height": ((), height, {"units": "m", "long_name": "time-averaged bed height"}),
             "superficial_velocity_measured": ((), U, {"units": "m/s", "long_name": "measured superficial velocity in the bed"}),
             "solids_fraction_axial": (("z",), axial, {"units": "1", "long_name": "section-averaged solids fraction"}),
             "solids_fraction": (("z", "r"), phi_zr, {"units": "1", "long_name": "time-averaged solids fraction"}),
@@ -733,7 +738,8 @@ def synthetic_run(
         },
         coords={
             "z": ("z", z, {"units": "m", "long_name": "height above the inlet screen"}),
-            "r": ("r", r, {"units": "m", "long_name": "radial distance from the axis (bin centre)"}),
+            "r": ("r", r, {"units": "m", "long_name": "radial distance from the axis (bin centre)",
+                           "bin_edges": r_edges}),
             "x": ("x", x, {"units": "m", "long_name": "position across the central plane"}),
             "time": ("time", time, {"units": "s", "long_name": "simulated time"}),
             "snapshot_time": ("snapshot_time", np.asarray(snapshot_times, dtype=float), {"units": "s", "long_name": "snapshot time"}),

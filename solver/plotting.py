@@ -276,8 +276,8 @@ def plot_axial_profiles(summary: xr.Dataset, path: str | os.PathLike | None = No
 def _bed_rows(summary: xr.Dataset, U: float) -> np.ndarray:
     """Boolean mask over z of the bed of run U: between the screen and the bed top.
 
-    The top is ``mean_bed_height`` [m] when the summary has it, else the highest layer where
-    the axial profile exceeds half the bed-mean solids fraction.
+    z >= 0 (above the screen) and z <= the top: ``mean_bed_height`` [m] when the summary has
+    it, else the highest layer where the axial profile exceeds half the bed-mean fraction.
     """
     z = summary["z"].values
     sel = {analysis.SUMMARY_DIMENSION: U}
@@ -285,14 +285,14 @@ def _bed_rows(summary: xr.Dataset, U: float) -> np.ndarray:
         if name in summary:
             height = float(summary[name].sel(sel))
             if math.isfinite(height) and height > 0:
-                return z <= height
+                return (z >= 0.0) & (z <= height)
     axial = summary["solids_fraction_axial"].sel(sel).values
     reference = (float(summary["bed_mean_solids_fraction"].sel(sel))
                  if "bed_mean_solids_fraction" in summary else np.nanmax(axial))
     dense = np.flatnonzero(np.nan_to_num(axial) > 0.5 * reference)
     if dense.size == 0:
         return np.zeros(z.size, dtype=bool)
-    return z <= z[dense[-1]]
+    return (z >= 0.0) & (z <= z[dense[-1]])
 
 
 @_style
@@ -302,12 +302,15 @@ def plot_radial_profiles(summary: xr.Dataset, path: str | os.PathLike | None = N
     Left: phi(r); right: phi(r) / section mean, where the dip below 1 at the axis is the
     low-concentration core of the bubbling bed (physics.md 9). Uses ``solids_fraction(z, r)``
     with ``r`` the bin centres [m]; bins are averaged over the bed rows (see
-    :func:`_bed_rows`). The section mean weights each bin by its ring area, 2 pi r dr.
+    :func:`_bed_rows`). The section mean weights each bin by its ring area, from the
+    ``bin_edges`` attribute of ``r`` when present (else midpoints between centres).
     """
     da = _require(summary, "solids_fraction", (analysis.SUMMARY_DIMENSION, "z", "r"))
     velocities = summary[analysis.SUMMARY_DIMENSION].values
     r = summary["r"].values
-    edges = np.concatenate([[0.0], 0.5 * (r[:-1] + r[1:]), [r[-1] + 0.5 * (r[-1] - r[-2]) if r.size > 1 else 2 * r[-1]]])
+    edges = np.asarray(summary["r"].attrs.get("bin_edges", []), dtype=float)
+    if edges.size != r.size + 1:  # no stored bin edges: midpoints between the centres
+        edges = np.concatenate([[0.0], 0.5 * (r[:-1] + r[1:]), [r[-1] + 0.5 * (r[-1] - r[-2]) if r.size > 1 else 2 * r[-1]]])
     area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
     fig, (ax_abs, ax_rel) = _new_figure(6.4, 2.9, ncols=2)
     for color, U in zip(_run_colors(len(velocities)), velocities):
