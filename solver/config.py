@@ -66,6 +66,29 @@ _ConfigLoader.add_implicit_resolver(
 )
 
 
+def _construct_mapping_without_duplicates(loader, node, deep=False):
+    """Mapping constructor that rejects a key given twice (PyYAML keeps the last silently)."""
+    loader.flatten_mapping(node)
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        try:
+            duplicate = key in seen
+            seen.add(key)
+        except TypeError:  # unhashable key: construct_mapping reports it
+            continue
+        if duplicate:
+            raise yaml.constructor.ConstructorError(
+                "while constructing a mapping", node.start_mark, f"duplicate key {key!r}", key_node.start_mark
+            )
+    return loader.construct_mapping(node, deep=deep)
+
+
+_ConfigLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping_without_duplicates
+)
+
+
 def read_yaml(path: str | os.PathLike) -> Any:
     """Read a YAML file with the config loader (``1e-3`` is a float)."""
     with open(path, encoding="utf-8") as handle:

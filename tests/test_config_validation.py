@@ -212,6 +212,9 @@ def test_unreadable_and_invalid_yaml_files(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("fluid: {density: [1,\n")
     _raises(bad, "invalid YAML")
+    twice = tmp_path / "twice.yaml"
+    twice.write_text("particles:\n  radius: 1e-3\n  count: 10\n  radius: 2e-3\n")
+    _raises(twice, "duplicate key 'radius'", "line 4")
     listing = tmp_path / "list.yaml"
     listing.write_text("- 1\n- 2\n")
     _raises(listing, "config = [1, 2]", "mapping")
