@@ -57,6 +57,9 @@ class ParticleParameters:
     drag_form: "DF" (default), "paper" or "mixed" (physics.md 4.1).
     mass_model: "virtual" (m* = (rho_p + C_M rho_f) V_p in the DEM equation and in m_eff) or
     "dry" (rho_p V_p; for collision verification without fluid).
+    neighbour_skin: Verlet-list skin (lattice units); the list of pairs closer than 2 r_p + skin
+    is rebuilt from a cell list whenever a bead has moved skin/2 (a numerical choice only: the
+    contacts found do not depend on it).
     """
 
     radius: float = 0.258
@@ -78,6 +81,7 @@ class ParticleParameters:
     drag_form: str = "DF"
     mass_model: str = "virtual"
     dem_substeps: int = 10
+    neighbour_skin: float = 0.1
 
     def __post_init__(self):
         _positive("radius", self.radius)
@@ -85,6 +89,7 @@ class ParticleParameters:
         _positive("fluid_density", self.fluid_density)
         _positive("viscosity", self.viscosity)
         _positive("normal_stiffness", self.normal_stiffness)
+        _positive("neighbour_skin", self.neighbour_skin)
         if not (isinstance(self.restitution, (int, float)) and 0.0 < self.restitution <= 1.0):
             raise ValueError(f"restitution must be in (0, 1], got {self.restitution!r}")
         if not (isinstance(self.friction, (int, float)) and math.isfinite(self.friction) and self.friction >= 0):
@@ -208,8 +213,16 @@ class ParticleState:
         self._max_overlap = np.zeros(n)
         self._slot_overflow = np.zeros(n, dtype=np.int64)
         self._contact_count = np.zeros(n, dtype=np.int64)
+        # Verlet neighbour list (collisions.build_neighbour_list), rebuilt on demand
+        self.neighbour_offsets = np.zeros(n + 1, dtype=np.int64)
+        self.neighbours = np.zeros(0, dtype=np.int64)
+        self.neighbour_reference = position.copy()
+        self.neighbour_cutoff = -1.0  # no list yet
+        self.neighbour_builds = 0
         # contact_force must be evaluated at the current positions before the first kick
         self.contact_forces_current = False
+        # largest overlap ratio already logged (see advance_particles)
+        self.overlap_warned_at = 0.0
 
     @staticmethod
     def _vectors(name, value, n):
@@ -267,7 +280,22 @@ def half_kick_and_spin(
             angular_velocity[i, d] += dt * inverse_inertia * (external_torque[i, d] + contact_torque[i, d])
 
 
+def _update_neighbour_list(state, params):
+    """Rebuild the Verlet list when some particle has moved skin/2 since the last build (then a
+    pair now in contact was closer than 2 r + skin at the build, so it is in the list)."""
+    cutoff = 2.0 * params.radius + params.neighbour_skin
+    if state.neighbour_cutoff == cutoff and state.n:
+        moved_sq = collisions.max_displacement_sq(state.position, state.neighbour_reference)
+        if moved_sq < (0.5 * params.neighbour_skin) ** 2:
+            return
+    state.neighbour_offsets, state.neighbours = collisions.build_neighbour_list(state.position, cutoff)
+    state.neighbour_reference[:] = state.position
+    state.neighbour_cutoff = cutoff
+    state.neighbour_builds += 1
+
+
 def _evaluate_contacts(state, params, walls, dt):
+    _update_neighbour_list(state, params)
     collisions.contact_forces_kernel(
         state.position,
         state.velocity,
@@ -286,7 +314,8 @@ def _evaluate_contacts(state, params, walls, dt):
         float(walls.radius),
         float(walls.z_floor),
         float(walls.z_ceiling),
-        2.0 * params.radius,
+        state.neighbour_offsets,
+        state.neighbours,
         state.contact_partner,
         state.contact_spring,
         state._partner_scratch,
@@ -350,6 +379,9 @@ def advance_particles(state, params, walls, external_force, external_torque=None
     n_contacts = int(state._contact_count.sum()) if n else 0
     np.subtract(state.velocity, v_start, out=state.previous_acceleration)
     ratio = deepest / params.radius
-    if ratio > OVERLAP_WARNING_RATIO:
+    # physics.md 6: log overlaps above 5 % of r_p; once per state, then only when the record
+    # grows by a further 20 %, so a statically loaded bed does not flood the log
+    if ratio > max(OVERLAP_WARNING_RATIO, 1.2 * state.overlap_warned_at):
         logger.warning("particle overlap reached %.3g of the radius (> %.2g)", ratio, OVERLAP_WARNING_RATIO)
+        state.overlap_warned_at = ratio
     return ContactDiagnostics(ratio, overflow, int(n_contacts))

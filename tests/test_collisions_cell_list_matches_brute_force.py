@@ -79,3 +79,26 @@ def test_contact_forces_obey_newtons_third_law():
     assert np.all(np.abs(f.sum(0)) < 1e-14 * np.abs(f).sum(0))
     # and total linear momentum is unchanged by the step
     assert np.allclose(state.velocity.sum(0), p0, rtol=0, atol=1e-15)
+
+
+def test_contacts_stay_exact_while_beads_move_and_the_list_is_reused():
+    # the Verlet list is rebuilt only after a bead has moved skin/2; in between, every contact
+    # must still be found: compare with brute force after every fluid step of a moving cloud
+    rng = np.random.default_rng(5)
+    params = ParticleParameters(mass_model="dry", gravity=False, neighbour_skin=0.1)
+    r = params.radius
+    walls = PipeWalls(0.0, 0.0, 1e9, -1e9, 1e9)
+    n = 400
+    state = ParticleState(rng.uniform(0, 4.5, (n, 3)), velocity=rng.normal(0, 8e-3, (n, 3)))
+    checked = 0
+    for _ in range(30):
+        advance_particles(state, params, walls, None)
+        reference = set()
+        for i, j in brute_force_pairs(state.position, 2 * r):
+            reference.add((i, j))
+            reference.add((j, i))
+        assert state.contacts() == reference
+        checked += len(reference)
+    # the list was reused between builds (fewer builds than steps) and rebuilt several times
+    assert 3 <= state.neighbour_builds < 30 * params.dem_substeps
+    assert checked > 1000
