@@ -17,6 +17,7 @@ line: ``dotted.key = value: limit``. Nothing here imports numba.
 from __future__ import annotations
 
 import copy
+import logging
 import math
 import os
 import re
@@ -45,7 +46,10 @@ __all__ = [
     "read_yaml",
     "parse_yaml_value",
     "config_reference_markdown",
+    "config_warnings",
 ]
+
+logger = logging.getLogger(__name__)
 
 
 class ConfigError(ValueError):
@@ -641,6 +645,62 @@ def _validate_dict(data: Any) -> Config:
     return cfg
 
 
+def config_warnings(cfg: Config) -> list[str]:
+    """Advisory one-line messages for a valid config that is likely not what was meant.
+
+    - the inlet velocity is at or above the single-sphere (Schiller-Naumann) terminal
+      velocity, so the beads would be carried to the outlet (physics.md 9);
+    - the bed expected from U = u_t (1 - phi)^2.4 is taller than a third of the space
+      between the particle floor and ceiling (physics.md 7.4 asks for Nz >= 3 H);
+    - fewer than 50 DEM sub-steps per particle-pair contact (physics.md 6: e drifts from
+      0.970 to 0.965 at 13 sub-steps per contact);
+    - float32 resolves tau_0 - 1/2 to worse than 1 %.
+    """
+    from . import analysis, units
+
+    messages = []
+    lp = units.lattice_parameters(cfg)
+    U = cfg.inlet.superficial_velocity
+    if cfg.particles.count > 0 and cfg.gravity > 0 and cfg.particles.density > cfg.fluid.density:
+        try:
+            u_t, _ = analysis.terminal_velocity(
+                2.0 * cfg.particles.radius, cfg.particles.density, cfg.fluid.density,
+                cfg.fluid.kinematic_viscosity, cfg.gravity,
+            )
+        except (ValueError, OverflowError, ZeroDivisionError, RuntimeError):
+            u_t = float("nan")
+        if math.isfinite(u_t) and U >= u_t:
+            messages.append(
+                f"inlet.superficial_velocity = {_fmt(U)}: at or above the single-sphere terminal "
+                f"velocity {u_t:.4g} m/s; the beads will be carried to the outlet"
+            )
+        elif math.isfinite(u_t) and U > 0:
+            phi = float(analysis.richardson_zaki_solids_fraction(U, u_t, 2.4))
+            solid_height = cfg.particles.count * 4.0 / 3.0 * math.pi * cfg.particles.radius**3 / (
+                math.pi * cfg.pipe.diameter**2 / 4.0
+            )
+            room = (lp.particle_ceiling - lp.particle_floor) * lp.dx
+            if phi > 0 and 3.0 * solid_height / phi > room:
+                messages.append(
+                    f"pipe.height = {_fmt(cfg.pipe.height)}: the expected bed (H = {solid_height / phi:.3g} m "
+                    f"for n = 2.4) is more than a third of the {room:.3g} m above the inlet "
+                    "(physics.md 7.4 asks for >= 3 H)"
+                )
+    if lp.substeps_per_contact < 50:
+        messages.append(
+            f"numerics.dem_substeps = {lp.dem_substeps}: {lp.substeps_per_contact:.3g} sub-steps per "
+            "particle-pair contact; physics.md 6 recommends >= 50 (restitution error otherwise)"
+        )
+    if lp.dtype == np.float32:
+        resolution = float(np.spacing(np.float32(lp.tau0))) / (lp.tau0 - 0.5)
+        if resolution > 0.01:
+            messages.append(
+                f"numerics.precision = 'float32': tau0 - 1/2 = {lp.tau0 - 0.5:.3g} is resolved to "
+                f"only {100 * resolution:.2g} % (float64 recommended)"
+            )
+    return messages
+
+
 # --------------------------------------------------------------------------------------
 # Public entry points
 def apply_overrides(cfg_dict: Mapping[str, Any] | None, overrides: Sequence[str]) -> dict[str, Any]:
@@ -681,6 +741,8 @@ def apply_overrides(cfg_dict: Mapping[str, Any] | None, overrides: Sequence[str]
 def load_config(
     source: str | os.PathLike | Mapping[str, Any] | Config | None = None,
     overrides: Sequence[str] = (),
+    *,
+    warn: bool = True,
 ) -> Config:
     """Build and validate a :class:`Config`.
 
@@ -688,6 +750,7 @@ def load_config(
     Config (re-validated, overrides applied) or None (all defaults: the paper's case).
     ``overrides`` are ``"section.key=value"`` strings (the CLI's ``--set``).
     Raises :class:`ConfigError` (a ValueError) with a one-line message on any problem.
+    With ``warn`` (default), :func:`config_warnings` are logged at WARNING level.
     """
     if isinstance(source, Config):
         data: Any = source.to_dict()
@@ -710,7 +773,11 @@ def load_config(
         if data is not None and not isinstance(data, Mapping):
             raise _error("config", data, "must be a mapping of keys to values")
         data = apply_overrides(data, list(overrides))
-    return _validate_dict(data)
+    cfg = _validate_dict(data)
+    if warn:
+        for message in config_warnings(cfg):
+            logger.warning("%s", message)
+    return cfg
 
 
 def config_reference_markdown() -> str:

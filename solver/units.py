@@ -89,6 +89,8 @@ INLET_PLANE = 1
 MAX_INLET_MACH = 0.1
 #: A contact must be resolved by at least this many DEM sub-steps (physics.md 6).
 MIN_SUBSTEPS_PER_CONTACT = 10
+#: Plain BGK is only allowed from this relaxation time on (physics.md 1.3).
+MIN_BGK_TAU = 0.55
 #: Largest solids volume fraction the beads may occupy in the pipe volume above the inlet.
 MAX_PACKING_FRACTION = 0.64
 #: Limits on the grid (memory; a cross-section must have an interior).
@@ -399,7 +401,8 @@ def check_lattice_limits(cfg: "Config") -> LatticeParameters:
 
     Checked, in order: grid size (pipe diameter 4-2048 cells, >= 8 layers, <= 1e9 nodes);
     inlet Mach number u_0/c_s <= 0.1, with u_0 = U / inlet_profile_mean the peak inlet
-    velocity; tau_0 - 1/2 > 0 in the configured precision; bead packing
+    velocity; tau_0 - 1/2 > 0 in the configured precision; tau_0 >= 0.55 for plain BGK;
+    bead packing
     N V_p <= 0.64 V_avail with V_avail = (pi/4) D^2 (z_out - z_in) dx = (pi/4) D^2 (nz - 3) dx,
     the pipe volume between the particle floor (inlet screen, z_in = 1.5 cells) and ceiling
     (z_out = nz - 1.5); DEM resolution t_c * dem_substeps >= 10 for a particle pair, with
@@ -435,6 +438,12 @@ def check_lattice_limits(cfg: "Config") -> LatticeParameters:
             f"fluid.kinematic_viscosity = {cfg.fluid.kinematic_viscosity:.6g}: lattice "
             f"nu = {lp.nu:.3g} gives tau0 - 1/2 = 0 in {lp.dtype.name}; must be > 0 "
             "(raise the viscosity or numerics.time_step, or use float64)"
+        )
+    # plain BGK is a verification option only (physics.md 1.3; FluidSolver refuses it too)
+    if lp.collision == "bgk" and lp.tau0 < MIN_BGK_TAU:
+        raise ConfigError(
+            f"numerics.collision = 'bgk': needs tau0 >= {MIN_BGK_TAU} (verification only, "
+            f"physics.md 1.3); this viscosity and time step give tau0 = {lp.tau0:.6g}"
         )
     # beads must fit
     available = math.pi / 4.0 * cfg.pipe.diameter**2 * (lp.particle_ceiling - lp.particle_floor) * lp.dx

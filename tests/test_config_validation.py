@@ -173,6 +173,7 @@ def test_invalid_key_names_key_value_and_limit(data, fragments):
         ({"fluid": {"kinematic_viscosity": 1e-22}}, ["fluid.kinematic_viscosity = 1e-22", "tau0 - 1/2"]),
         ({"fluid": {"kinematic_viscosity": 1e-13}, "numerics": {"precision": "float32"}},
          ["fluid.kinematic_viscosity = 1e-13", "float32"]),
+        ({"numerics": {"collision": "bgk"}}, ["numerics.collision = 'bgk'", "tau0 >= 0.55", "0.50003"]),
         ({"particles": {"count": 2_000_000}}, ["particles.count = 2000000", "0.64", "must be <= "]),
         ({"numerics": {"dem_substeps": 1}, "particles": {"stiffness": 200.0}},
          ["numerics.dem_substeps = 1", "must be >= 3"]),
@@ -183,6 +184,11 @@ def test_invalid_key_names_key_value_and_limit(data, fragments):
 )
 def test_cross_key_limits(data, fragments):
     _raises(data, *fragments)
+
+
+def test_bgk_is_accepted_at_a_verification_viscosity():
+    cfg = load_config({"numerics": {"collision": "bgk"}, "fluid": {"kinematic_viscosity": 0.02}})
+    assert cfg.lattice().tau0 >= 0.55
 
 
 def test_bead_packing_limit_formula():
@@ -280,3 +286,29 @@ def test_schema_keys_match_the_dataclasses():
 
     for section, cls in config_module._SECTION_CLASSES.items():
         assert [f.name for f in fields(cls)] == list(SCHEMA[section])
+
+
+# ----------------------------------------------------------------------------- warnings
+def test_papers_case_has_no_warnings():
+    assert config_module.config_warnings(load_config()) == []
+
+
+@pytest.mark.parametrize(
+    "data, fragment",
+    [
+        ({"inlet": {"superficial_velocity": 0.28}}, "terminal velocity 0.2717"),
+        ({"inlet": {"superficial_velocity": 0.22}}, "more than a third"),
+        ({"numerics": {"dem_substeps": 2}}, "25.9 sub-steps"),
+        ({"numerics": {"precision": "float32"}, "fluid": {"kinematic_viscosity": 1e-7}}, "float32"),
+    ],
+)
+def test_suspicious_configs_are_logged_as_one_line_warnings(caplog, data, fragment):
+    with caplog.at_level("WARNING", logger="solver.config"):
+        load_config(data)
+    messages = [r.getMessage() for r in caplog.records]
+    assert any(fragment in m for m in messages), messages
+    assert all("\n" not in m for m in messages)
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="solver.config"):
+        load_config(data, warn=False)
+    assert not caplog.records
