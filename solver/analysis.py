@@ -27,7 +27,6 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 import xarray as xr
 import yaml
-from scipy.optimize import brentq
 
 from . import __version__
 
@@ -404,6 +403,8 @@ def terminal_velocity(
     """
     if not rho_p > rho_f:
         raise ValueError(f"rho_p = {rho_p}: must exceed rho_f = {rho_f} for a settling sphere")
+    from scipy.optimize import brentq  # imported here: keeps `import solver.analysis` light
+
     target = 4.0 / 3.0 * archimedes_number(d, rho_p, rho_f, nu, g)
 
     def balance(log_re):
