@@ -62,12 +62,17 @@ def time_case(n, solids_fraction, threads, repeats, steps, params):
     zero = np.zeros((n, 3))
     advance_particles(state, params, walls, zero, zero)  # warm-up: compile, first touch
     samples = []
+    cpu_samples = []
+    builds = state.neighbour_builds
     for _ in range(repeats):
         t0 = time.perf_counter()
+        c0 = time.process_time()
         for _ in range(steps):
             diag = advance_particles(state, params, walls, zero, zero)
         samples.append((time.perf_counter() - t0) / (steps * params.dem_substeps))
+        cpu_samples.append((time.process_time() - c0) / (steps * params.dem_substeps))
     per_substep = float(np.median(samples))
+    substeps = repeats * steps * params.dem_substeps
     return {
         "beads": n,
         "solids_fraction": solids_fraction,
@@ -77,7 +82,11 @@ def time_case(n, solids_fraction, threads, repeats, steps, params):
         "seconds_per_substep": per_substep,
         "particle_substeps_per_second": n / per_substep,
         "ns_per_particle_substep": per_substep / n * 1e9,
+        # CPU time of all threads together: robust to other jobs on a shared machine
+        "cpu_ns_per_particle_substep": float(np.median(cpu_samples)) / n * 1e9,
         "contacts_per_bead": diag.n_contacts / n,
+        "neighbour_list_entries_per_bead": len(state.neighbours) / n,
+        "neighbour_list_builds_per_substep": (state.neighbour_builds - builds) / substeps,
         "spread_ns": [float(np.min(samples) / n * 1e9), float(np.max(samples) / n * 1e9)],
     }
 
@@ -101,7 +110,8 @@ def main(argv=None):
             print(
                 f"N = {r['beads']}  phi = {phi:.1f}  threads = {threads}:  "
                 f"{r['particle_substeps_per_second']:.3e} particle-substeps/s  "
-                f"{r['ns_per_particle_substep']:.1f} ns/particle-substep  "
+                f"{r['ns_per_particle_substep']:.1f} ns/particle-substep "
+                f"[CPU {r['cpu_ns_per_particle_substep']:.1f}]  "
                 f"(min-max {r['spread_ns'][0]:.1f}-{r['spread_ns'][1]:.1f}; "
                 f"{r['contacts_per_bead']:.2f} contacts/bead, H = {r['bed_height']:.1f})",
                 flush=True,
