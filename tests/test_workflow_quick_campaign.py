@@ -77,3 +77,47 @@ def test_report_builds(quick_campaign):
     workdir, _, _ = quick_campaign
     snakemake(workdir, *QUICK, "--report", "report.html")
     assert (workdir / "report.html").stat().st_size > 10_000
+
+
+RESUME_CAMPAIGN = """\
+velocities: [9.45, 15.25, 18.14]
+set:
+  run.duration: 0.6
+  run.averaging_start: 0.4
+  run.snapshot_times: [0.6]
+"""
+
+
+def test_killed_run_resumes_from_its_checkpoint(tmp_path):
+    """Ctrl-C (SIGINT to the process group) mid-run: no run file, a checkpoint outside the
+    outputs; the next invocation resumes from it and finishes."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    workdir = copy_workflow(tmp_path / "campaign")
+    (workdir / "resume.yaml").write_text(RESUME_CAMPAIGN)
+    target = "results/runs/U15.25.nc"
+    args = [target, "-j1", "--configfile", "config/quick.yaml", "resume.yaml"]
+    log = workdir / "results/logs/simulate/U15.25.log"
+    proc = subprocess.Popen([sys.executable, "-m", "snakemake", *args], cwd=workdir,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None:
+        if log.exists() and " step " in log.read_text():
+            break
+        time.sleep(1)
+    assert proc.poll() is None, "the run ended before it could be interrupted:\n" + proc.stdout.read()
+    time.sleep(5)  # a few seconds of stepping past the first progress line
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.communicate(timeout=120)
+    assert not (workdir / target).exists()
+    checkpoints = list((workdir / "results/checkpoints/U15.25").glob("*/*.checkpoint.npz"))
+    assert len(checkpoints) == 1, log.read_text()
+
+    snakemake(workdir, *args)
+    assert (workdir / target).stat().st_size > 0
+    assert "resumed from" in log.read_text()
+    assert not checkpoints[0].exists(), "a finished run removes its checkpoint"

@@ -10,7 +10,6 @@ import hashlib
 import importlib.util
 import json
 import shlex
-import shutil
 import sys
 from pathlib import Path
 
@@ -22,7 +21,10 @@ validate(config, schema="../schemas/config.schema.yaml")
 
 
 def velocity_label(velocity_cm_s):
-    """Wildcard value of one velocity: cm/s with two decimals (9.45 -> '9.45', 6 -> '6.00')."""
+    """Wildcard value of one velocity: cm/s with two decimals (9.45 -> '9.45', 6 -> '6.00').
+
+    The run is made at this rounded value (0.01 cm/s), so its name and its velocity agree.
+    """
     return f"{float(velocity_cm_s):.2f}"
 
 
@@ -41,12 +43,11 @@ def _check_velocity_labels():
             "config: set.inlet.superficial_velocity: is set per run from `velocities`; "
             "remove it from `set`"
         )
-    for key in ("exclude_velocities",):
-        for i, value in enumerate(config["fit"][key]):
-            if velocity_label(value) not in labels:
-                raise WorkflowError(
-                    f"config: fit.{key}[{i}] = {value}: not one of the swept velocities"
-                )
+    for i, value in enumerate(config["fit"]["exclude_velocities"]):
+        if velocity_label(value) not in labels:
+            raise WorkflowError(
+                f"config: fit.exclude_velocities[{i}] = {value}: not one of the swept velocities"
+            )
     return sorted(labels, key=float)
 
 
