@@ -31,6 +31,9 @@ from numba import njit, prange
 # (kissing number) plus up to 3 walls; 16 leaves one spare.
 CONTACT_SLOTS = 16
 EMPTY_SLOT = -1
+# Largest cell grid the neighbour search builds (2^26 cells = 0.5 GB of counters): the paper pipe
+# at 128 nodes needs 0.3 M cells of edge 0.616.
+MAX_CELLS = 1 << 26
 WALL_CYLINDER = -2
 WALL_FLOOR = -3
 WALL_CEILING = -4
@@ -99,6 +102,9 @@ def build_cell_list(position, cell_size):
     ny = dims[1]
     nz = dims[2]
     ncells = dims[0] * ny * nz
+    if ncells > MAX_CELLS:
+        # a runaway bead (e.g. after a force blow-up) would otherwise allocate without bound
+        raise ValueError("particles spread over more than MAX_CELLS cells: a bead has left the domain")
     particle_cell = np.empty(n, dtype=np.int64)
     counts = np.zeros(ncells + 1, dtype=np.int64)
     for p in range(n):

@@ -74,3 +74,10 @@ def test_non_finite_position_is_refused():
     state = ParticleState([[13.5, 13.5, np.nan]])
     with pytest.raises(ValueError, match="not finite"):
         advance_particles(state, ParticleParameters(), paper_pipe_walls(), None)
+
+
+def test_runaway_bead_is_refused_not_allocated():
+    # one bead 1e9 cells away would make the cell grid explode: a clear error instead
+    state = ParticleState([[13.5, 13.5, 10.0], [13.5, 13.5, 1e9]])
+    with pytest.raises(ValueError, match="left the domain"):
+        advance_particles(state, ParticleParameters(gravity=False), paper_pipe_walls(), None)
