@@ -101,7 +101,8 @@ def test_killed_run_resumes_from_its_checkpoint(tmp_path):
     target = "results/runs/U15.25.nc"
     args = [target, "-j1", "--configfile", "config/quick.yaml", "resume.yaml"]
     log = workdir / "results/logs/simulate/U15.25.log"
-    proc = subprocess.Popen([sys.executable, "-m", "snakemake", *args], cwd=workdir,
+    env = {**os.environ, "PYTHONPATH": str(workdir)}  # its solver/ snapshot, as snakemake()
+    proc = subprocess.Popen([sys.executable, "-m", "snakemake", *args], cwd=workdir, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)
     deadline = time.monotonic() + 300

@@ -144,11 +144,20 @@ set:
 
 
 def copy_workflow(dest: Path) -> Path:
-    """The workflow's own files in a fresh folder (no results/, no .snakemake/ state)."""
+    """The workflow's own files and a snapshot of the solver package in a fresh folder.
+
+    No results/ and no .snakemake/ state come along. `snakemake()` puts the folder first on
+    PYTHONPATH, so the run imports (and declares as its inputs) the snapshot of solver/: an
+    edit of the checkout during the test neither changes the run nor makes its outputs stale.
+    The numba cache (solver/__pycache__) is copied with the sources' modification times, so
+    compiled kernels are reused.
+    """
     dest.mkdir(parents=True, exist_ok=True)
-    for name in ("Snakefile", "workflow", "config", "profiles"):
+    for name in ("Snakefile", "workflow", "config", "profiles", "solver"):
         source = REPO / name
-        if source.is_dir():
+        if name == "solver":
+            shutil.copytree(source, dest / name)
+        elif source.is_dir():
             shutil.copytree(source, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
         else:
             shutil.copy2(source, dest / name)
@@ -156,9 +165,11 @@ def copy_workflow(dest: Path) -> Path:
 
 
 def snakemake(workdir: Path, *args, env=None, check=True) -> subprocess.CompletedProcess:
+    """Run Snakemake in ``workdir`` with that folder's solver/ snapshot first on PYTHONPATH."""
+    pythonpath = os.pathsep.join(p for p in (str(workdir), os.environ.get("PYTHONPATH")) if p)
     result = subprocess.run(
         SNAKEMAKE + list(args), cwd=workdir, capture_output=True, text=True,
-        env={**os.environ, **(env or {})}, timeout=600,
+        env={**os.environ, "PYTHONPATH": pythonpath, **(env or {})}, timeout=900,
     )
     if check and result.returncode != 0:
         raise AssertionError(f"snakemake {' '.join(args)} failed:\n{result.stdout}\n{result.stderr}")
@@ -206,8 +217,14 @@ def test_synthetic_campaign_runs_end_to_end_and_is_then_up_to_date(synthetic_wor
         [float(v) / 100 for v in labels])
     summary.close()
 
+    # every output Snakemake declares is present and up to date, and nothing is left to do
+    table = snakemake(workdir, "--summary", "--configfile", "synthetic.yaml").stdout
+    rows = [line.split("\t") for line in table.strip().splitlines()[1:]]
+    assert {f"results/runs/U{label}.nc" for label in labels} | set(FINAL_OUTPUTS) <= {
+        row[0] for row in rows}
+    assert all(row[4] == "ok" for row in rows), table
     again = snakemake(workdir, "-n", "--configfile", "synthetic.yaml")
-    assert "Nothing to be done" in again.stdout + again.stderr
+    assert "Nothing to be done" in again.stdout + again.stderr, again.stdout
 
     report = snakemake(workdir, "--configfile", "synthetic.yaml", "--report", "report.html")
     assert (workdir / "report.html").stat().st_size > 0, report.stderr
