@@ -35,3 +35,21 @@ def test_settled_dry_bed_fraction_and_containment():
     assert top < 0.6 * x0[:, 2].max()  # it has actually settled down
     phi = bulk_solids_fraction(x, r, walls, margin_wall=2 * r, z_low=walls.z_floor + 2 * r, z_high=top - 2 * r)
     assert 0.55 <= phi <= 0.64
+
+
+def test_bed_settled_in_quiescent_liquid_rests_on_the_floor():
+    # default settling: buoyant weight + drag of liquid at rest (forces.py closures, u = 0)
+    params = ParticleParameters()
+    r = params.radius
+    walls = PipeWalls(0.0, 0.0, 2.5, 0.0, 20.0)
+    x0 = pack_beads(600, r, walls, seed=9, solids_fraction=0.3)
+    state = settle_beads(x0, params, walls, n_steps=1500)
+    x = state.position
+    radial = np.hypot(x[:, 0] - walls.axis_x, x[:, 1] - walls.axis_y)
+    assert radial.max() + r < walls.radius + 0.2 * r
+    assert x[:, 2].min() - r > walls.z_floor - 0.2 * r
+    top = np.percentile(x[:, 2], 95)
+    assert top < 0.6 * x0[:, 2].max()
+    phi = bulk_solids_fraction(x, r, walls, margin_wall=2 * r, z_low=walls.z_floor + 2 * r, z_high=top - 2 * r)
+    assert 0.55 <= phi <= 0.64
+    assert not np.any(state.velocity) and state.contact_forces_current is False
