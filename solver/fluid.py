@@ -234,23 +234,24 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
                     lo = max(0, cz - k0)
                     hi = min(n, nz + cz - k0)
                     off = k0 - cz
+                    # sliced views keep every loop index provably non-negative: numba's
+                    # negative-index wraparound select would otherwise defeat vectorization
+                    m = hi - lo
+                    srow = s[row, lo:hi]
                     if src_class == 0:
-                        src = f_src[q, si, sj]
-                        for kk in range(lo, hi):
-                            s[row, kk] = src[off + kk]
+                        src = f_src[q, si, sj, lo + off:hi + off]
+                        for kk in range(m):
+                            srow[kk] = src[kk]
                     elif src_class == 1:
-                        own = f_src[opp[q], i, j]
-                        for kk in range(lo, hi):
-                            s[row, kk] = own[k0 + kk] + wall_term
+                        own = f_src[opp[q], i, j, k0 + lo:k0 + hi]
+                        for kk in range(m):
+                            srow[kk] = own[kk] + wall_term
                     else:
-                        src = f_src[q, si, sj]
-                        own = f_src[opp[q], i, j]
-                        msrc = solid[si, sj]
-                        for kk in range(lo, hi):
-                            if msrc[off + kk]:
-                                s[row, kk] = own[k0 + kk] + wall_term
-                            else:
-                                s[row, kk] = src[off + kk]
+                        src = f_src[q, si, sj, lo + off:hi + off]
+                        own = f_src[opp[q], i, j, k0 + lo:k0 + hi]
+                        msrc = solid[si, sj, lo + off:hi + off]
+                        for kk in range(m):
+                            srow[kk] = own[kk] + wall_term if msrc[kk] else src[kk]
                     # block edges whose source lies beyond the z ends (periodic wrap or closed end;
                     # open ends are overwritten by the closures below)
                     if lo > 0:
@@ -294,17 +295,18 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
                             else:
                                 s[R_FIN + q + row_offset, n - 1] = neighbour[q]
                 # ---- per-node inputs
-                fx_col = force[0, i, j]
-                fy_col = force[1, i, j]
-                fz_col = force[2, i, j]
-                phi_col = mass_source[i, j]
+                fx_col = force[0, i, j, k0:k0 + n]
+                fy_col = force[1, i, j, k0:k0 + n]
+                fz_col = force[2, i, j, k0:k0 + n]
+                phi_col = mass_source[i, j, k0:k0 + n]
                 fl_col = fluidity[i, j]
+                fl_blk = fl_col[k0:k0 + n]
                 for kk in range(n):
-                    s[R_FX, kk] = fx_col[k0 + kk]
-                    s[R_FY, kk] = fy_col[k0 + kk]
-                    s[R_FZ, kk] = fz_col[k0 + kk]
-                    s[R_PHI, kk] = phi_col[k0 + kk]
-                    s[R_FLUID, kk] = fl_col[k0 + kk]
+                    s[R_FX, kk] = fx_col[kk]
+                    s[R_FY, kk] = fy_col[kk]
+                    s[R_FZ, kk] = fz_col[kk]
+                    s[R_PHI, kk] = phi_col[kk]
+                    s[R_FLUID, kk] = fl_blk[kk]
                     s[R_GAIN, kk] = zero
                     s[R_UIN, kk] = uin_column
                 if has_inlet and k0 <= k_in < k0 + n and not solid[i, j, k_in]:
@@ -312,39 +314,39 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
                 # ---- finite-difference strain of the previous velocity (hybrid, physics.md 7.2):
                 # central differences, one-sided next to solids and open ends, 0 between two solids
                 if hybrid:
-                    ux0 = u_prev[0, i, j]
-                    uy0 = u_prev[1, i, j]
-                    uz0 = u_prev[2, i, j]
-                    uxp = u_prev[0, ip, j]
-                    uyp = u_prev[1, ip, j]
-                    uzp = u_prev[2, ip, j]
-                    uxm = u_prev[0, im, j]
-                    uym = u_prev[1, im, j]
-                    uzm = u_prev[2, im, j]
-                    vxp = u_prev[0, i, jp]
-                    vyp = u_prev[1, i, jp]
-                    vzp = u_prev[2, i, jp]
-                    vxm = u_prev[0, i, jm]
-                    vym = u_prev[1, i, jm]
-                    vzm = u_prev[2, i, jm]
-                    flxp = fluidity[ip, j]
-                    flxm = fluidity[im, j]
-                    flyp = fluidity[i, jp]
-                    flym = fluidity[i, jm]
+                    blk = slice(k0, k0 + n)
+                    ux0 = u_prev[0, i, j, blk]
+                    uy0 = u_prev[1, i, j, blk]
+                    uz0 = u_prev[2, i, j, blk]
+                    uxp = u_prev[0, ip, j, blk]
+                    uyp = u_prev[1, ip, j, blk]
+                    uzp = u_prev[2, ip, j, blk]
+                    uxm = u_prev[0, im, j, blk]
+                    uym = u_prev[1, im, j, blk]
+                    uzm = u_prev[2, im, j, blk]
+                    vxp = u_prev[0, i, jp, blk]
+                    vyp = u_prev[1, i, jp, blk]
+                    vzp = u_prev[2, i, jp, blk]
+                    vxm = u_prev[0, i, jm, blk]
+                    vym = u_prev[1, i, jm, blk]
+                    vzm = u_prev[2, i, jm, blk]
+                    flxp = fluidity[ip, j, blk]
+                    flxm = fluidity[im, j, blk]
+                    flyp = fluidity[i, jp, blk]
+                    flym = fluidity[i, jm, blk]
                     for kk in range(n):
-                        k = k0 + kk
-                        ap = wxp * flxp[k]
-                        am = wxm * flxm[k]
+                        ap = wxp * flxp[kk]
+                        am = wxm * flxm[kk]
                         gx = one - half * ap * am
-                        dux_dx = (ap * (uxp[k] - ux0[k]) + am * (ux0[k] - uxm[k])) * gx
-                        duy_dx = (ap * (uyp[k] - uy0[k]) + am * (uy0[k] - uym[k])) * gx
-                        duz_dx = (ap * (uzp[k] - uz0[k]) + am * (uz0[k] - uzm[k])) * gx
-                        bp = wyp * flyp[k]
-                        bm = wym * flym[k]
+                        dux_dx = (ap * (uxp[kk] - ux0[kk]) + am * (ux0[kk] - uxm[kk])) * gx
+                        duy_dx = (ap * (uyp[kk] - uy0[kk]) + am * (uy0[kk] - uym[kk])) * gx
+                        duz_dx = (ap * (uzp[kk] - uz0[kk]) + am * (uz0[kk] - uzm[kk])) * gx
+                        bp = wyp * flyp[kk]
+                        bm = wym * flym[kk]
                         gy = one - half * bp * bm
-                        dux_dy = (bp * (vxp[k] - ux0[k]) + bm * (ux0[k] - vxm[k])) * gy
-                        duy_dy = (bp * (vyp[k] - uy0[k]) + bm * (uy0[k] - vym[k])) * gy
-                        duz_dy = (bp * (vzp[k] - uz0[k]) + bm * (uz0[k] - vzm[k])) * gy
+                        dux_dy = (bp * (vxp[kk] - ux0[kk]) + bm * (ux0[kk] - vxm[kk])) * gy
+                        duy_dy = (bp * (vyp[kk] - uy0[kk]) + bm * (uy0[kk] - vym[kk])) * gy
+                        duz_dy = (bp * (vzp[kk] - uz0[kk]) + bm * (uz0[kk] - vzm[kk])) * gy
                         s[R_SXX, kk] = dux_dx
                         s[R_SYY, kk] = duy_dy
                         s[R_SXY, kk] = half * (dux_dy + duy_dx)
@@ -357,14 +359,26 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
                         lo = 1
                     if k0 + n == nz:
                         hi = n - 1
-                    for kk in range(lo, hi):
-                        k = k0 + kk
-                        cp = fl_col[k + 1]
-                        cm = fl_col[k - 1]
-                        gz = one - half * cp * cm
-                        s[R_SZZ, kk] = (cp * (uz0[k + 1] - uz0[k]) + cm * (uz0[k] - uz0[k - 1])) * gz
-                        s[R_SXZ, kk] += half * (cp * (ux0[k + 1] - ux0[k]) + cm * (ux0[k] - ux0[k - 1])) * gz
-                        s[R_SYZ, kk] += half * (cp * (uy0[k + 1] - uy0[k]) + cm * (uy0[k] - uy0[k - 1])) * gz
+                    m = hi - lo
+                    if m > 0:
+                        zs = slice(k0 + lo - 1, k0 + hi + 1)  # the interior plus one halo node each side
+                        uxz = u_prev[0, i, j, zs]
+                        uyz = u_prev[1, i, j, zs]
+                        uzz = u_prev[2, i, j, zs]
+                        flz = fl_col[zs]
+                        sxz = s[R_SXZ, lo:hi]
+                        syz = s[R_SYZ, lo:hi]
+                        szz = s[R_SZZ, lo:hi]
+                        for kk in range(m):
+                            cp = flz[kk + 2]
+                            cm = flz[kk]
+                            gz = one - half * cp * cm
+                            szz[kk] = (cp * (uzz[kk + 2] - uzz[kk + 1]) + cm * (uzz[kk + 1] - uzz[kk])) * gz
+                            sxz[kk] += half * (cp * (uxz[kk + 2] - uxz[kk + 1]) + cm * (uxz[kk + 1] - uxz[kk])) * gz
+                            syz[kk] += half * (cp * (uyz[kk + 2] - uyz[kk + 1]) + cm * (uyz[kk + 1] - uyz[kk])) * gz
+                    uxc = u_prev[0, i, j]
+                    uyc = u_prev[1, i, j]
+                    uzc = u_prev[2, i, j]
                     for kk in range(n):
                         if kk >= lo and kk < hi:
                             continue
@@ -388,9 +402,9 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
                         cp = cp * fl_col[kp]
                         cm = cm * fl_col[km]
                         gz = one - half * cp * cm
-                        s[R_SZZ, kk] = (cp * (uz0[kp] - uz0[k]) + cm * (uz0[k] - uz0[km])) * gz
-                        s[R_SXZ, kk] += half * (cp * (ux0[kp] - ux0[k]) + cm * (ux0[k] - ux0[km])) * gz
-                        s[R_SYZ, kk] += half * (cp * (uy0[kp] - uy0[k]) + cm * (uy0[k] - uy0[km])) * gz
+                        s[R_SZZ, kk] = (cp * (uzc[kp] - uzc[k]) + cm * (uzc[k] - uzc[km])) * gz
+                        s[R_SXZ, kk] += half * (cp * (uxc[kp] - uxc[k]) + cm * (uxc[k] - uxc[km])) * gz
+                        s[R_SYZ, kk] += half * (cp * (uyc[kp] - uyc[k]) + cm * (uyc[k] - uyc[km])) * gz
                 # ---- collision (physics.md 1.3, 1.4, 2, 7.2): scratch only, vectorizes over kk
                 for kk in range(n):
                     f0 = s[0, kk]
@@ -539,21 +553,21 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
                 # ---- write back; solid nodes of mixed columns keep zeros
                 if own_class == 0:
                     for q in range(nq):
-                        row = R_FOUT + q + row_offset
-                        dst = f_dst[q, i, j]
+                        srow = s[R_FOUT + q + row_offset, :n]
+                        dst = f_dst[q, i, j, k0:k0 + n]
                         for kk in range(n):
-                            dst[k0 + kk] = s[row, kk]
-                    dr = rho_out[i, j]
-                    dn = nut_out[i, j]
-                    dx = u_out[0, i, j]
-                    dy = u_out[1, i, j]
-                    dz = u_out[2, i, j]
+                            dst[kk] = srow[kk]
+                    dr = rho_out[i, j, k0:k0 + n]
+                    dn = nut_out[i, j, k0:k0 + n]
+                    dx = u_out[0, i, j, k0:k0 + n]
+                    dy = u_out[1, i, j, k0:k0 + n]
+                    dz = u_out[2, i, j, k0:k0 + n]
                     for kk in range(n):
-                        dr[k0 + kk] = s[R_RHO, kk]
-                        dn[k0 + kk] = s[R_NUT, kk]
-                        dx[k0 + kk] = s[R_UX, kk]
-                        dy[k0 + kk] = s[R_UY, kk]
-                        dz[k0 + kk] = s[R_UZ, kk]
+                        dr[kk] = s[R_RHO, kk]
+                        dn[kk] = s[R_NUT, kk]
+                        dx[kk] = s[R_UX, kk]
+                        dy[kk] = s[R_UY, kk]
+                        dz[kk] = s[R_UZ, kk]
                 else:
                     for q in range(nq):
                         row = R_FOUT + q + row_offset
@@ -678,6 +692,7 @@ class FluidSolver:
             self._wall_u = np.ascontiguousarray(wall_velocity)
         else:
             self._wall_u = np.zeros((3, 1, 1), dtype=dtype)
+        self._has_wall_u = bool(wall_velocity is not None and np.any(self._wall_u != 0))
 
         # column bookkeeping
         all_solid = solid.all(axis=2)
@@ -782,7 +797,7 @@ class FluidSolver:
             fused_step(self._f[src], self._f[dst], self._u[src], self._u[dst], self.density,
                        self.eddy_viscosity, self.force, self.mass_source,
                        self.solid_mask, self._fluidity, self._columns, self._column_class,
-                       self._wall_u, self._wall_u.shape[1] > 1 or np.any(self._wall_u != 0),
+                       self._wall_u, self._has_wall_u,
                        self._c, self._cf, self._w, self._opp, self._row_offset, self._pflags, hybrid,
                        self.inlet is not None, k_in, self._u_in, inlet_closure,
                        self.outlet is not None, outlet_closure, self._prm, nthreads)
