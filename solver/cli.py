@@ -73,12 +73,15 @@ def main(argv=None) -> int:
         return 0
 
     _configure_logging(args.quiet)
-    from .simulation import SimulationUnstable, run
+    from .simulation import Interrupted, SimulationUnstable, run
 
     try:
         run(cfg, out=args.out, threads=args.threads, checkpoint_dir=args.checkpoint_dir,
             restart=args.restart, command_line=["fluidbed"] + list(argv if argv is not None
                                                                   else sys.argv[1:]))
+    except Interrupted as exc:
+        print(f"fluidbed: {exc}", file=sys.stderr)
+        return 128 + int(exc.signum)
     except SimulationUnstable as exc:
         print(f"fluidbed: unstable: {exc}", file=sys.stderr)
         return EXIT_UNSTABLE

@@ -287,6 +287,13 @@ SCHEMA: dict[str, Any] = {
             "-",
             "subtract a bead's own volume from the solids fraction it feels (physics.md 3.2)",
         ),
+        "added_mass_reaction": Key(
+            "bool",
+            False,
+            "-",
+            "feed the added-mass reaction back to the fluid; explicit in time it was measured "
+            "to diverge in dense beds (docs/coupling.md), so it is off by default",
+        ),
         "outlet": Key(
             "str",
             "extrapolation",
@@ -302,7 +309,10 @@ SCHEMA: dict[str, Any] = {
                 "bool", True, "-", _FORCE_DOC.format("slip-rotation lift (4.3)")
             ),
             "added_mass": Key(
-                "bool", True, "-", _FORCE_DOC.format("added-mass and stress-gradient (4.4)")
+                "bool", True, "-", _FORCE_DOC.format("added-mass C_M terms (4.4)")
+            ),
+            "stress_gradient": Key(
+                "bool", True, "-", _FORCE_DOC.format("stress-gradient rho_f Du/Dt term (4.4)")
             ),
             "gravity": Key(
                 "bool", True, "-", _FORCE_DOC.format("gravity-buoyancy (rho_p - rho_bar) g")
@@ -423,6 +433,7 @@ class ForceSwitches:
     shear_lift: bool
     rotation_lift: bool
     added_mass: bool
+    stress_gradient: bool
     gravity: bool
     rotational_drag: bool
 
@@ -441,6 +452,7 @@ class NumericsConfig:
     drag_form: str
     precision: str
     exclude_self_volume: bool
+    added_mass_reaction: bool
     outlet: str
     forces: ForceSwitches
 

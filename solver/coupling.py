@@ -277,6 +277,37 @@ def vorticity_and_material_acceleration(velocity, velocity_previous, solid, peri
                                                      + ux * dwdx + uy * dwdy + uz * dwdz)
 
 
+@njit(cache=True, parallel=True)
+def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration, fluid_mass,
+                   stress_gradient_removed, added_mass_removed, out):
+    """The part of F_h whose reaction the fluid receives (P3.4, with two measured amendments).
+
+    F_h = V_p [f_D + f_LS + f_LR + rho_f ((1 + C_M) Du/Dt - C_M dv_p/dt)] (P4). With
+    ``fluid_mass`` = rho_f V_p, s = ``stress_gradient_removed`` (1 or 0) and
+    c = ``added_mass_removed`` (C_M or 0):
+
+        out = F_h - fluid_mass [s Du/Dt + c (Du/Dt - dv_p/dt)]
+
+    - Stress gradient (removed whenever the bead feels it): rho_f V_p Du/Dt is the force of the
+      undisturbed fluid's pressure and viscous stresses on the bead. The interstitial momentum
+      equation (P3.1) already carries -grad p + div(tau) over the fluid volume, so in the
+      Anderson-Jackson "model A" form it is not an exchange term (Zhou et al. 2010, JFM
+      661:482); feeding its reaction back counts it twice.
+    - Added mass (removed by default): its reaction is physical, but explicit in time it closes
+      a loop fluid Du/Dt -> bead -> fluid that was measured to diverge in packed and fluidized
+      beds (a 1500-bead bed blew up within 100-1200 steps, with or without an exponential
+      filter of Du/Dt over 10-25 steps, while the same bed without it ran stably). In a
+      statistically steady bed it averages to zero, so leaving it out changes no mean momentum
+      balance; ``numerics.added_mass_reaction: true`` keeps it.
+    """
+    for p in prange(out.shape[0]):
+        for d in range(3):
+            a_f = fluid_acceleration[p, d]
+            out[p, d] = fluid_on_particle[p, d] - fluid_mass * (
+                stress_gradient_removed * a_f
+                + added_mass_removed * (a_f - particle_acceleration[p, d]))
+
+
 class CouplingWorkspace:
     """Per-step scratch arrays of the coupling, allocated once (structure of arrays).
 

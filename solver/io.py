@@ -95,3 +95,102 @@ def write_dataset_atomic(ds: xr.Dataset, path: str | os.PathLike, complevel: int
         if tmp.exists():
             tmp.unlink()
     return path
+
+
+def build_result_dataset(bed, recorder, watchdog, cfg, command_line=None) -> xr.Dataset:
+    """The result file of one run (issue 4): time averages, time series, snapshots, scalars.
+
+    Lattice values are converted to SI here with the run's unit bases; z is the height above
+    the inlet screen (the particles' floor), r the radial bin centre, x the distance from the
+    axis on the central plane."""
+    from . import diagnostics
+
+    p = bed.params
+    dx, dt = p.dx, p.dt
+    vel = p.velocity_unit
+    pres = p.pressure_unit
+    res = recorder.averager.results(bed.walls.z_floor)
+    nz = p.nz
+    z = (np.arange(nz) - bed.walls.z_floor) * dx
+    r = recorder.binning.centres * dx
+    ds = xr.Dataset(coords={
+        "z": ("z", z, {"units": "m", "long_name": "height above the inlet screen", "axis": "Z"}),
+        "r": ("r", r, {"units": "m", "long_name": "radial bin centre (distance from the pipe axis)",
+                       "bin_edges": recorder.binning.edges * dx}),
+    })
+    zr, z1 = ("z", "r"), ("z",)
+    attach(ds, "solids_fraction", zr, res["solids_fraction"], "1",
+           "time-averaged solids volume fraction on radial and axial bins")
+    attach(ds, "solids_fraction_axial", z1, res["solids_fraction_axial"], "1",
+           "time-averaged solids volume fraction averaged over the pipe section")
+    attach(ds, "fluid_velocity_z", zr, res["fluid_velocity_z"] * vel, "m s-1",
+           "time-averaged interstitial fluid axial velocity")
+    attach(ds, "particle_velocity_z", zr, res["particle_velocity_z"] * vel, "m s-1",
+           "time-averaged particle axial velocity (empty bins are NaN)")
+    attach(ds, "pressure_axial", z1, res["pressure_axial"] * pres, "Pa",
+           "time-averaged dynamic pressure c_s^2 (rho - rho_0) averaged over the pipe section")
+    attach(ds, "superficial_velocity_axial", z1, res["superficial_velocity_axial"] * vel,
+           "m s-1", "time-averaged superficial fluid velocity (1 - phi) u_z over the section")
+    attach(ds, "eddy_viscosity_ratio_axial", z1,
+           recorder.eddy_ratio_sum / max(res["samples"], 1), "1",
+           "time-averaged Smagorinsky eddy viscosity over the molecular one, section mean")
+
+    series = recorder.series
+    time_s = np.asarray(series["time_step"], dtype=float) * dt
+    ds = ds.assign_coords(time=("time", time_s, {"units": "s", "long_name": "simulated time"}))
+    t1 = ("time",)
+    attach(ds, "bed_height", t1, np.asarray(series["bed_height"]) * dx, "m",
+           "bed height 2 <z_p - z_screen> (exact for a uniform bed)")
+    attach(ds, "bed_solids_fraction", t1, series["bed_solids_fraction"], "1",
+           "instantaneous bed solids fraction N V_p / (pi R_w^2 H)")
+    attach(ds, "max_mach_number", t1, series["max_mach_number"], "1",
+           "largest fluid Mach number |u|/c_s")
+    attach(ds, "max_overlap_ratio", t1, series["max_overlap_ratio"], "1",
+           "largest contact overlap over the particle radius during the last fluid step")
+
+    in_window = np.asarray(series["time_step"]) >= p.averaging_start_step
+    bed_fraction_series = np.asarray(series["bed_solids_fraction"])[in_window]
+    # the time-averaging uncertainty of the bed concentration: block standard error of the
+    # instantaneous bed fraction, scaled to the paper-definition mean (issue 5 fit weights)
+    se_rel = (diagnostics.standard_error_of_mean(bed_fraction_series)
+              / max(float(np.mean(bed_fraction_series)), 1e-300)) if bed_fraction_series.size else np.nan
+    phi_bed = res["bed_mean_solids_fraction"]
+    buoyant_weight = (bed.particles.n * bed.particle_parameters.volume * (p.rho_p - p.rho_f) * p.g
+                      / p.fluid_node_count)
+    scalars = {
+        "superficial_velocity": (p.superficial_velocity * vel, "m s-1",
+                                 "imposed superficial velocity, the mean of the inlet profile"),
+        "superficial_velocity_measured": (res["superficial_velocity_measured"] * vel, "m s-1",
+                                          "time-averaged superficial velocity over the bed section"),
+        "bed_mean_solids_fraction": (phi_bed, "1", "time-averaged solids fraction averaged "
+                                     "over the pipe section between the bottom and top of the bed"),
+        "bed_mean_solids_fraction_std": (phi_bed * se_rel, "1", "standard error of "
+                                         "bed_mean_solids_fraction from the time averaging"),
+        "bed_pressure_drop": (res["bed_pressure_drop"] * pres, "Pa",
+                              "time-averaged pressure drop across the bed"),
+        "bed_buoyant_weight_per_area": (buoyant_weight * pres, "Pa", "buoyant weight of the "
+                                        "beads per fluid cross-section area (expected pressure drop)"),
+        "mean_bed_height": (res["mean_bed_height"] * dx, "m", "time-averaged bed height"),
+    }
+    for name, (value, units, long_name) in scalars.items():
+        attach(ds, name, (), value, units, long_name)
+    ds["bed_pressure_drop"].attrs["layers"] = np.asarray(res["pressure_drop_layers"])
+    attach(ds, "averaging_samples", (), res["samples"], "1", "samples in the averaging window")
+
+    steps = sorted(recorder.snapshots)
+    if steps:
+        x = (np.arange(p.nx) - bed.walls.axis_x) * dx
+        ds = ds.assign_coords(
+            snapshot_time=("snapshot_time", np.asarray(steps, float) * dt,
+                           {"units": "s", "long_name": "snapshot time"}),
+            x=("x", x, {"units": "m", "long_name": "distance from the axis on the central plane"}))
+        attach(ds, "snapshot_solids_fraction", ("snapshot_time", "x", "z"),
+               np.stack([recorder.snapshots[k] for k in steps]), "1",
+               "solids fraction on the central plane through the pipe axis")
+
+    ds.attrs.update(provenance(cfg.to_dict(), command_line))
+    ds.attrs.update({f"warnings_{k}": int(v) for k, v in watchdog.warnings.items()})
+    ds.attrs["lattice_parameters_json"] = json.dumps(
+        {k: (v if isinstance(v, (int, float, str, bool)) else str(v))
+         for k, v in vars(p).items()}, sort_keys=True)
+    return ds

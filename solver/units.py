@@ -187,7 +187,7 @@ class LatticeParameters:
     ``k_n`` (normal stiffness, force/length), ``restitution`` (velocity restitution e),
     ``friction`` (mu_c), ``eta_n_pair``/``eta_n_wall`` (normal damping with m_eff = m*/2 and
     m*), ``contact_time_pair``/``contact_time_wall`` (fluid steps), ``dem_substeps``,
-    ``drag_form``, ``exclude_self_volume``, ``forces`` (dict of force switches),
+    ``drag_form``, ``exclude_self_volume``, ``added_mass_reaction``, ``forces`` (dict of force switches),
     ``g`` (gravity magnitude, acting in -z; ``gravity_vector`` = (0, 0, -g)).
 
     Schedule (fluid steps): ``total_steps``, ``averaging_start_step``,
@@ -250,6 +250,7 @@ class LatticeParameters:
     dem_substeps: int
     drag_form: str
     exclude_self_volume: bool
+    added_mass_reaction: bool
     forces: dict
     g: float
     gravity_vector: tuple[float, float, float]
@@ -383,6 +384,7 @@ def lattice_parameters(cfg: "Config") -> LatticeParameters:
         dem_substeps=cfg.numerics.dem_substeps,
         drag_form=cfg.numerics.drag_form,
         exclude_self_volume=cfg.numerics.exclude_self_volume,
+        added_mass_reaction=cfg.numerics.added_mass_reaction,
         forces=dict(vars(cfg.numerics.forces)),
         g=cfg.gravity * dt**2 / dx,
         gravity_vector=(0.0, 0.0, -cfg.gravity * dt**2 / dx),

@@ -1,0 +1,545 @@
+"""The fluidized bed: four-way coupled LES-LBM + DEM time loop (physics.md 3.6) and its runner.
+
+``FluidizedBed`` owns the state (fluid, particles, coupling fields) and advances it one fluid
+step at a time in the order of physics.md 3.6:
+
+  (1) deposit phi^n from x_p^n; (2) f_phi; (3) interpolate u, curl u, Du/Dt, phi to the particles
+  and evaluate the fluid forces; (4) assemble the fluid force field (back-coupling; the inlet plane
+  is overridden inside the fluid kernel); (5) collide, stream, boundaries; (6) N_sub DEM
+  sub-steps with the fluid forces frozen; (7) keep u^n for the next Du/Dt.
+
+``run`` drives a configured bed to the end with the callbacks a long run needs: progress
+(steps, simulated seconds, bed height, ETA), sampling of the time averages, snapshots, a
+watchdog that stops an unstable run with when and where, and checkpoints that make a killed run
+resumable bit-for-bit. It returns the result as an xarray Dataset (SI units) and writes it
+atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import boundaries, collisions, coupling, diagnostics, forces, packing, particles
+from .fluid import FluidSolver
+
+logger = logging.getLogger(__name__)
+
+# config drag-form names -> the particle module's codes (physics.md 4.1)
+DRAG_FORMS = {"superficial": "DF", "paper": "paper", "mixed": "mixed"}
+
+# watchdog limits (physics.md 2 guards; issue 4/7)
+DENSITY_BAND = 0.02
+MACH_LIMIT = 0.1
+OVERLAP_WARNING = 0.05
+
+
+class SimulationUnstable(RuntimeError):
+    """The watchdog found a fatal condition; the message says what, when and where."""
+
+
+@dataclass
+class StepRecord:
+    """What the last step measured that the watchdog and the progress line use."""
+
+    max_overlap_ratio: float = 0.0
+    clipped_particles: int = 0
+    slot_overflow: int = 0
+
+
+class FluidizedBed:
+    """Fluid + particles + coupling in lattice units, advanced by :meth:`step`.
+
+    ``params`` is a :class:`solver.units.LatticeParameters`. ``position`` (N, 3) optionally
+    replaces the seeded initial packing (tests use it)."""
+
+    def __init__(self, params, position=None):
+        self.params = params
+        p = params
+        geometry = boundaries.stepped_pipe(p.pipe_diameter_cells, p.nz, inlet_plane=p.inlet_plane)
+        if geometry.fluid_nodes_per_section != p.fluid_node_count:
+            raise RuntimeError("pipe geometry and unit conversion disagree on the fluid-node count "
+                               f"({geometry.fluid_nodes_per_section} != {p.fluid_node_count})")
+        self.geometry = geometry
+        self.lattice_cs2 = p.cs2
+        inlet = boundaries.InletForcing.for_pipe(geometry, p.superficial_velocity,
+                                                 ramp_steps=p.ramp_steps, cs2=p.cs2)
+        outlet = boundaries.Outlet(closure=p.outlet, density=p.rho_f)
+        self.fluid = FluidSolver(geometry.solid_mask, p.nu, lattice=p.lattice,
+                                 collision=p.collision, smagorinsky_constant=p.smagorinsky_constant,
+                                 hybrid_sigma=p.hybrid_sigma, inlet=inlet, outlet=outlet,
+                                 density=p.rho_f, dtype=p.dtype)
+        self.walls = collisions.PipeWalls(geometry.axis[0], geometry.axis[1], geometry.wall_radius,
+                                          geometry.particle_floor, geometry.particle_ceiling)
+        switches = dict(p.forces)
+        self.particle_parameters = particles.ParticleParameters(
+            radius=p.r_p, particle_density=p.rho_p, fluid_density=p.rho_f, viscosity=p.nu,
+            normal_stiffness=p.k_n, restitution=p.restitution, friction=p.friction,
+            added_mass_coefficient=p.added_mass_coefficient, gravity_acceleration=p.gravity_vector,
+            drag=switches["drag"], shear_lift=switches["shear_lift"],
+            rotation_lift=switches["rotation_lift"], added_mass=switches["added_mass"],
+            stress_gradient=switches["stress_gradient"], gravity=switches["gravity"],
+            rotational_drag=switches["rotational_drag"], drag_form=DRAG_FORMS[p.drag_form],
+            mass_model="virtual", dem_substeps=p.dem_substeps)
+        if position is None:
+            position = packing.pack_beads(p.particle_count, p.r_p, self.walls, seed=p.seed)
+        self.particles = particles.ParticleState(position)
+        n = self.particles.n
+        self.volume = np.full(n, self.particle_parameters.volume)
+        self.coupling = coupling.CouplingWorkspace(geometry.solid_mask, n, dtype=p.dtype)
+        # per-particle interpolated fields (structure of arrays)
+        self.u_p = np.zeros((n, 3))
+        self.vorticity_p = np.zeros((n, 3))
+        self.material_acceleration_p = np.zeros((n, 3))
+        self.phi_p = np.zeros(n)
+        self.self_phi_p = np.zeros(n)
+        self.forces_out = forces.FluidParticleForces(np.zeros((n, 3)), np.zeros((n, 3)),
+                                                     np.zeros((n, 3)), 0)
+        self.step_index = 0
+        pp = self.particle_parameters
+        # which acceleration terms of F_h the fluid does not receive (coupling.exchange_force)
+        self.stress_gradient_removed = 1.0 if pp.stress_gradient else 0.0
+        self.added_mass_removed = (pp.added_mass_coefficient
+                                   if pp.added_mass and not p.added_mass_reaction else 0.0)
+        self.reaction_buffer = np.zeros((n, 3))
+        self.last = StepRecord()
+        # phi^(n-1) = phi^n at the start: no spurious f_phi from an empty previous field
+        self.coupling.update_weights(self.particles.position)
+        self.coupling.deposit(self.volume)
+        self.coupling.phi_previous[...] = self.coupling.phi
+
+    # ------------------------------------------------------------------ one fluid step
+    def step(self):
+        fl, cp, st = self.fluid, self.coupling, self.particles
+        # (1) phi^n from x^n (the first step reuses the initial deposit)
+        if self.step_index > 0:
+            cp.update_weights(st.position)
+            cp.deposit(self.volume)
+        # (2) f_phi = rho/(1-phi) D phi/Dt (P3.1, corrected sign)
+        coupling.volume_mass_source(cp.phi, cp.phi_previous, fl.velocity, fl.density, cp.solid,
+                                    cp.periodic, fl.mass_source)
+        # (3) fields at the particles, then the fluid forces on them
+        coupling.vorticity_and_material_acceleration(fl.velocity, cp.velocity_previous, cp.solid,
+                                                     cp.periodic, cp.vorticity,
+                                                     cp.material_acceleration)
+        coupling.interpolate_vector(fl.velocity, cp.base, cp.weights, cp.periodic, self.u_p)
+        coupling.interpolate_vector(cp.vorticity, cp.base, cp.weights, cp.periodic,
+                                    self.vorticity_p)
+        coupling.interpolate_vector(cp.material_acceleration, cp.base, cp.weights, cp.periodic,
+                                    self.material_acceleration_p)
+        coupling.interpolate_scalar(cp.phi, cp.base, cp.weights, cp.periodic, self.phi_p)
+        if self.params.exclude_self_volume:
+            # P3.2 switch: a bead does not hinder itself
+            coupling.self_volume_fraction(cp.weights, self.volume, self.self_phi_p)
+            np.subtract(self.phi_p, self.self_phi_p, out=self.phi_p)
+            np.maximum(self.phi_p, 0.0, out=self.phi_p)
+        out = forces.fluid_particle_forces(st, self.particle_parameters, self.u_p,
+                                           self.vorticity_p, self.material_acceleration_p,
+                                           self.phi_p, out=self.forces_out)
+        # (4) back-coupling force field on the fluid (inlet plane overridden in the kernel).
+        # The exchange force leaves out, by default, the terms proportional to the fluid and
+        # bead accelerations (see coupling.exchange_force for why).
+        pp = self.particle_parameters
+        coupling.exchange_force(out.fluid_force_on_particle, self.material_acceleration_p,
+                                st.previous_acceleration, pp.fluid_density * pp.volume,
+                                self.stress_gradient_removed, self.added_mass_removed,
+                                self.reaction_buffer)
+        fl.force[...] = 0.0
+        coupling.spread_reaction_force(cp.base, cp.weights, self.reaction_buffer, cp.phi,
+                                       cp.periodic, fl.force)
+        # (7, early) keep u^n before the fluid step replaces it: Du/Dt at the next step
+        cp.velocity_previous[...] = fl.velocity
+        # (5) collide, stream, boundaries
+        fl.step()
+        # (6) DEM sub-steps with the fluid forces frozen
+        diag = particles.advance_particles(st, self.particle_parameters, self.walls,
+                                           out.particle_force, out.fluid_torque)
+        self.last = StepRecord(diag.max_overlap_ratio, out.n_clipped, diag.slot_overflow)
+        self.step_index += 1
+
+    # ------------------------------------------------------------------ measures
+    def bed_height(self):
+        return diagnostics.bed_height(self.particles.position[:, 2], self.walls.z_floor)
+
+    def bed_solids_fraction(self, height=None):
+        h = self.bed_height() if height is None else height
+        return diagnostics.bed_solids_fraction(self.particles.n, self.particle_parameters.volume,
+                                               self.walls.radius, h)
+
+    def central_plane_solids_fraction(self):
+        """phi on the plane y = axis through the pipe axis (between two node rows: averaged)."""
+        j = int(math.floor(self.geometry.axis[1]))
+        phi = self.coupling.phi
+        if self.geometry.axis[1] == j:
+            return phi[:, j, :].copy()
+        return 0.5 * (phi[:, j, :] + phi[:, j + 1, :])
+
+    # ------------------------------------------------------------------ checkpoint state
+    def state_arrays(self):
+        fl, st, cp = self.fluid, self.particles, self.coupling
+        return {
+            "step_index": np.array(self.step_index),
+            "fluid_time_step": np.array(fl.time_step),
+            "fluid_f": fl._f[fl._current], "fluid_u": fl._u[fl._current],
+            "fluid_u_other": fl._u[1 - fl._current], "fluid_density": fl.density,
+            "fluid_eddy_viscosity": fl.eddy_viscosity,
+            "position": st.position, "velocity": st.velocity,
+            "angular_velocity": st.angular_velocity,
+            "previous_acceleration": st.previous_acceleration,
+            "contact_force": st.contact_force, "contact_torque": st.contact_torque,
+            "contact_partner": st.contact_partner, "contact_spring": st.contact_spring,
+            "contact_forces_current": np.array(st.contact_forces_current),
+            "phi": cp.phi, "phi_previous": cp.phi_previous,
+            "velocity_previous": cp.velocity_previous,
+        }
+
+    def load_state_arrays(self, s):
+        fl, st, cp = self.fluid, self.particles, self.coupling
+        self.step_index = int(s["step_index"])
+        fl.time_step = int(s["fluid_time_step"])
+        fl._f[fl._current][...] = s["fluid_f"]
+        fl._u[fl._current][...] = s["fluid_u"]
+        fl._u[1 - fl._current][...] = s["fluid_u_other"]
+        fl.density[...] = s["fluid_density"]
+        fl.eddy_viscosity[...] = s["fluid_eddy_viscosity"]
+        for name in ("position", "velocity", "angular_velocity", "previous_acceleration",
+                     "contact_force", "contact_torque", "contact_partner", "contact_spring"):
+            getattr(st, name)[...] = s[name]
+        st.contact_forces_current = bool(s["contact_forces_current"])
+        cp.phi[...] = s["phi"]
+        cp.phi_previous[...] = s["phi_previous"]
+        cp.velocity_previous[...] = s["velocity_previous"]
+        cp.update_weights(st.position)
+
+
+# ---------------------------------------------------------------------- watchdog
+@dataclass
+class Watchdog:
+    """Checks the state every ``interval`` steps (physics.md 2 guards, issue 7).
+
+    Fatal: NaN/inf, density outside rho_0 (1 +- 2 %), Mach above 0.1, a particle outside the
+    walls. Counted warnings: overlap above 5 % of r_p, phi clipped, contact-slot overflow."""
+
+    interval: int = 50
+    warnings: dict = field(default_factory=lambda: {"overlap_above_5_percent": 0,
+                                                    "solids_fraction_clipped": 0,
+                                                    "contact_slot_overflow": 0})
+
+    def note_step(self, bed: FluidizedBed):
+        last = bed.last
+        if last.max_overlap_ratio > OVERLAP_WARNING:
+            self.warnings["overlap_above_5_percent"] += 1
+        if last.clipped_particles:
+            self.warnings["solids_fraction_clipped"] += 1
+        if last.slot_overflow:
+            self.warnings["contact_slot_overflow"] += 1
+
+    def check(self, bed: FluidizedBed):
+        p = bed.params
+        fl = bed.fluid
+        when = f"step {bed.step_index} (t = {bed.step_index * p.dt:.4f} s)"
+        fluid = ~bed.geometry.solid_mask
+        rho = fl.density
+        u = fl.velocity
+
+        def where(index):
+            i, j, k = (int(v) for v in index)
+            return (f"node ({i}, {j}, {k}) = x {(i - bed.walls.axis_x) * p.dx * 100:.2f} cm, "
+                    f"y {(j - bed.walls.axis_y) * p.dx * 100:.2f} cm, "
+                    f"z {(k - bed.walls.z_floor) * p.dx * 100:.2f} cm above the inlet screen")
+
+        finite = np.isfinite(rho) & np.isfinite(u).all(axis=0)
+        if not finite[fluid].all():
+            bad = np.argwhere(fluid & ~finite)[0]
+            raise SimulationUnstable(f"NaN or infinity in the fluid at {when}, {where(bad)}")
+        low, high = p.rho_f * (1 - DENSITY_BAND), p.rho_f * (1 + DENSITY_BAND)
+        out_of_band = fluid & ((rho < low) | (rho > high))
+        if out_of_band.any():
+            bad = np.argwhere(out_of_band)[0]
+            raise SimulationUnstable(
+                f"fluid density {float(rho[tuple(bad)]):.5g} outside {p.rho_f:g} (1 +- "
+                f"{DENSITY_BAND:.0%}) at {when}, {where(bad)}")
+        speed2 = (u.astype(np.float64) ** 2).sum(axis=0)
+        k = int(np.argmax(speed2))
+        mach = math.sqrt(speed2.flat[k] / p.cs2)
+        if mach > MACH_LIMIT:
+            bad = np.unravel_index(k, speed2.shape)
+            raise SimulationUnstable(f"Mach number {mach:.3g} above {MACH_LIMIT} at {when}, "
+                                     f"{where(bad)}")
+        x = bed.particles.position
+        if not np.isfinite(x).all() or not np.isfinite(bed.particles.velocity).all():
+            bad = int(np.argwhere(~np.isfinite(x).all(axis=1) |
+                                  ~np.isfinite(bed.particles.velocity).all(axis=1))[0, 0])
+            raise SimulationUnstable(f"particle {bad} has a non-finite state at {when}")
+        w = bed.walls
+        r = np.hypot(x[:, 0] - w.axis_x, x[:, 1] - w.axis_y)
+        escaped = (r > w.radius) | (x[:, 2] < w.z_floor) | (x[:, 2] > w.z_ceiling)
+        if escaped.any():
+            bad = int(np.argmax(escaped))
+            raise SimulationUnstable(
+                f"particle {bad} escaped the walls at {when}: r = {r[bad]:.3f}, "
+                f"z = {x[bad, 2]:.3f} cells (wall radius {w.radius:.3f}, floor {w.z_floor}, "
+                f"ceiling {w.z_ceiling})")
+        return mach
+
+
+# ---------------------------------------------------------------------- progress
+class Progress:
+    """Progress lines: steps, simulated seconds, bed height, ETA. Every ``tty_every`` seconds
+    on a terminal, every ``log_every`` seconds otherwise (a redirected log is not flooded)."""
+
+    def __init__(self, total_steps, dt, start_step=0, tty_every=5.0, log_every=60.0):
+        self.total = total_steps
+        self.dt = dt
+        self.every = tty_every if sys.stderr.isatty() else log_every
+        self.t0 = time.perf_counter()
+        self.start_step = start_step
+        self.last = -1e30
+
+    def __call__(self, step, bed: FluidizedBed, force=False):
+        now = time.perf_counter()
+        if not force and now - self.last < self.every:
+            return
+        self.last = now
+        done = step - self.start_step
+        elapsed = now - self.t0
+        rate = done / elapsed if elapsed > 0 and done > 0 else float("nan")
+        eta = (self.total - step) / rate if rate == rate and rate > 0 else float("nan")
+        h = bed.bed_height()
+        logger.info("step %d/%d  t = %.3f s  bed height %.2f cm  phi_bed %.3f  %.1f steps/s  "
+                    "ETA %s", step, self.total, step * self.dt, h * bed.params.dx * 100,
+                    bed.bed_solids_fraction(h), rate, _format_seconds(eta))
+
+
+def _format_seconds(s):
+    if not s == s or s == float("inf"):
+        return "?"
+    s = int(round(s))
+    return f"{s // 3600:d}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+# ---------------------------------------------------------------------- run recorder
+class Recorder:
+    """Time series, time averages and snapshots collected during a run (lattice units)."""
+
+    def __init__(self, bed: FluidizedBed, n_radial=8):
+        g = bed.geometry
+        self.binning = diagnostics.RadialBinning.for_section(
+            g.solid_mask[:, :, 0], g.axis[0], g.axis[1], g.wall_radius, n_radial)
+        self.averager = diagnostics.TimeAverager(g.solid_mask.shape, self.binning)
+        self.eddy_ratio_sum = np.zeros(g.solid_mask.shape[2])
+        self.series = {"time_step": [], "bed_height": [], "bed_solids_fraction": [],
+                       "max_mach_number": [], "max_overlap_ratio": []}
+        self.snapshots = {}
+
+    def sample_series(self, bed: FluidizedBed, mach):
+        h = bed.bed_height()
+        s = self.series
+        s["time_step"].append(bed.step_index)
+        s["bed_height"].append(h)
+        s["bed_solids_fraction"].append(bed.bed_solids_fraction(h))
+        s["max_mach_number"].append(mach)
+        s["max_overlap_ratio"].append(bed.last.max_overlap_ratio)
+        return h
+
+    def sample_average(self, bed: FluidizedBed, height):
+        fl = bed.fluid
+        self.averager.add(bed.coupling.phi, fl.velocity, fl.density, bed.params.rho_f,
+                          bed.params.cs2, bed.particles.position, bed.particles.velocity, height)
+        self.eddy_ratio_sum += self.binning.section_average(fl.eddy_viscosity) / bed.params.nu
+
+    def snapshot(self, bed: FluidizedBed):
+        self.snapshots[bed.step_index] = bed.central_plane_solids_fraction()
+
+    def state(self):
+        s = {f"avg_{k}": v for k, v in self.averager.state().items()}
+        s["eddy_ratio_sum"] = self.eddy_ratio_sum
+        for k, v in self.series.items():
+            s[f"series_{k}"] = np.asarray(v, dtype=np.int64 if k == "time_step" else np.float64)
+        steps = sorted(self.snapshots)
+        s["snapshot_steps"] = np.asarray(steps, dtype=np.int64)
+        if steps:
+            s["snapshot_fields"] = np.stack([self.snapshots[k] for k in steps])
+        return s
+
+    def load_state(self, s):
+        self.averager.load_state({k[4:]: s[k] for k in s if k.startswith("avg_")})
+        self.eddy_ratio_sum[...] = s["eddy_ratio_sum"]
+        for k in self.series:
+            self.series[k] = list(s[f"series_{k}"].tolist())
+        self.snapshots = {int(k): s["snapshot_fields"][n]
+                          for n, k in enumerate(s["snapshot_steps"])}
+
+
+# ---------------------------------------------------------------------- checkpoints
+def checkpoint_path(out: Path, checkpoint_dir) -> Path:
+    folder = Path(checkpoint_dir) if checkpoint_dir else out.parent
+    return folder / f"{out.name}.checkpoint.npz"
+
+
+def _save_checkpoint(path: Path, bed: FluidizedBed, recorder: Recorder, watchdog: Watchdog,
+                     config_dict: dict):
+    """Atomic: temporary file in the same folder, fsync, rename (issue 7)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    arrays = {f"bed_{k}": v for k, v in bed.state_arrays().items()}
+    arrays.update({f"rec_{k}": v for k, v in recorder.state().items()})
+    arrays["config_json"] = np.array(json.dumps(config_dict, sort_keys=True))
+    arrays["warnings_json"] = np.array(json.dumps(watchdog.warnings))
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    logger.info("checkpoint written at step %d: %s", bed.step_index, path)
+
+
+def _flatten(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+# run-schedule keys that may change between a run and its resumption without changing the
+# physics (a longer duration extends a finished run; wall-clock and threading choices)
+RESUMABLE_KEYS = {"run.checkpoint_interval", "run.threads"}
+
+
+def config_differences(saved: dict, current: dict):
+    a, b = _flatten(saved), _flatten(current)
+    return sorted(k for k in set(a) | set(b)
+                  if k not in RESUMABLE_KEYS and a.get(k, "<absent>") != b.get(k, "<absent>"))
+
+
+# ---------------------------------------------------------------------- the runner
+class Interrupted(RuntimeError):
+    """SIGTERM or SIGINT arrived; a checkpoint of the last completed step was written."""
+
+    def __init__(self, signum, step):
+        super().__init__(f"stopped by signal {signum} after step {step}; rerun the same "
+                         "command to resume from the checkpoint")
+        self.signum = signum
+
+
+class _StopRequests:
+    """SIGTERM (a scheduler's or Snakemake's kill) and SIGINT only set a flag: the loop finishes
+    the step in progress, so the checkpoint written on the way out is a consistent state."""
+
+    def __init__(self):
+        self.signum = None
+        self._previous = {}
+
+    def __enter__(self):
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            try:
+                self._previous[sig] = signal.signal(sig, self._handler)
+            except ValueError:  # not in the main thread: signals stay as they are
+                pass
+        return self
+
+    def _handler(self, signum, frame):
+        self.signum = signum
+
+    def __exit__(self, *exc):
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        return False
+
+
+def run(config, out=None, threads=None, checkpoint_dir=None, restart=False, command_line=None,
+        position=None):
+    """Run one configured bed to its end; return the result Dataset (SI) and write it to ``out``.
+
+    ``config`` is a path, a dict (SI, any subset of keys) or a :class:`solver.config.Config`.
+    If ``out`` is given, a checkpoint next to it (or in ``checkpoint_dir``) is resumed when its
+    config matches; a different config is refused with the differing keys named unless
+    ``restart`` is true. Raises :class:`SimulationUnstable` when the watchdog stops the run.
+    """
+    import numba
+
+    from . import io as result_io
+    from .config import ConfigError, load_config
+
+    cfg = load_config(config)
+    params = cfg.lattice()
+    config_dict = cfg.to_dict()
+    n_threads = params.threads if threads is None else threads
+    if n_threads:
+        numba.set_num_threads(min(int(n_threads), numba.config.NUMBA_NUM_THREADS))
+    logger.info("fluidbed: %d x %d x %d lattice (%d fluid nodes per section, R_w = %.3f), "
+                "%d beads, U = %.4f m/s (lattice %.4e), %d steps = %.2f s, %d numba threads",
+                params.nx, params.ny, params.nz, params.fluid_node_count, params.wall_radius,
+                params.particle_count, cfg.inlet.superficial_velocity,
+                params.superficial_velocity, params.total_steps,
+                params.total_steps * params.dt, numba.get_num_threads())
+
+    out_path = Path(out) if out is not None else None
+    ckpt = checkpoint_path(out_path, checkpoint_dir) if out_path is not None else None
+    bed = FluidizedBed(params, position=position)
+    recorder = Recorder(bed)
+    watchdog = Watchdog()
+    if ckpt is not None and ckpt.exists():
+        if restart:
+            logger.info("--restart: ignoring the checkpoint %s", ckpt)
+        else:
+            with np.load(ckpt) as data:
+                saved = json.loads(str(data["config_json"]))
+                diff = config_differences(saved, config_dict)
+                if diff:
+                    raise ConfigError(
+                        f"checkpoint {ckpt} was made with a different config (differing keys: "
+                        f"{', '.join(diff)}); rerun with --restart to start over")
+                s = dict(data)
+            bed.load_state_arrays({k[4:]: v for k, v in s.items() if k.startswith("bed_")})
+            recorder.load_state({k[4:]: v for k, v in s.items() if k.startswith("rec_")})
+            watchdog.warnings.update(json.loads(str(s["warnings_json"])))
+            logger.info("resumed from %s at step %d", ckpt, bed.step_index)
+
+    snapshot_steps = set(params.snapshot_steps)
+    progress = Progress(params.total_steps, params.dt, start_step=bed.step_index)
+    last_checkpoint = time.monotonic()
+    with _StopRequests() as stop:
+        while bed.step_index < params.total_steps and stop.signum is None:
+            bed.step()
+            step = bed.step_index
+            watchdog.note_step(bed)
+            sample = step % params.sample_interval_steps == 0
+            if step % watchdog.interval == 0 or sample or step == params.total_steps:
+                mach = watchdog.check(bed)
+                if sample:
+                    h = recorder.sample_series(bed, mach)
+                    if step >= params.averaging_start_step:
+                        recorder.sample_average(bed, h)
+            if step in snapshot_steps:
+                recorder.snapshot(bed)
+            progress(step, bed)
+            if ckpt is not None and time.monotonic() - last_checkpoint > params.checkpoint_interval:
+                _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
+                last_checkpoint = time.monotonic()
+    if stop.signum is not None:
+        if ckpt is not None:
+            _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
+        raise Interrupted(stop.signum, bed.step_index)
+    progress(bed.step_index, bed, force=True)
+
+    ds = result_io.build_result_dataset(bed, recorder, watchdog, cfg, command_line)
+    if out_path is not None:
+        result_io.write_dataset_atomic(ds, out_path)
+        logger.info("result written: %s", out_path)
+        if ckpt is not None and ckpt.exists():
+            ckpt.unlink()
+    return ds
