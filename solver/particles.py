@@ -3,7 +3,8 @@
 ``advance_particles`` runs N_sub DEM sub-steps over one fluid step (dt = 1) with the fluid forces
 frozen and the contacts recomputed every sub-step (physics.md 3.6 step 6):
 
-    per sub-step (dt_s = 1/N_sub), kick-drift-kick velocity Verlet for x and v:
+    per sub-step (dt_s = 1/N_sub), kick-drift-kick velocity Verlet for x and v (the closing
+    half-kick of one sub-step and the opening half-kick of the next are fused into one pass):
         v <- v + dt_s/2 (F_ext + F_c)/m          (F_c from the previous evaluation)
         x <- x + dt_s v
         F_c, T_c <- contacts(x, v, omega)        (tangential springs advanced by dt_s)
@@ -269,6 +270,22 @@ def half_kick_and_drift(position, velocity, external_force, contact_force, inver
 
 
 @njit(parallel=True, cache=True)
+def kick_spin_and_drift(
+    position, velocity, angular_velocity, external_force, contact_force, external_torque, contact_torque,
+    inverse_mass, inverse_inertia, dt,
+):
+    """The second half-kick of one sub-step fused with the first half-kick and drift of the next
+    (the force does not change in between): v += dt (F_ext + F_c)/m; omega += dt (T_ext + T_c)/I;
+    x += dt v. One pass over the arrays instead of two."""
+    for i in prange(velocity.shape[0]):
+        for d in range(3):
+            v = velocity[i, d] + dt * inverse_mass * (external_force[i, d] + contact_force[i, d])
+            velocity[i, d] = v
+            position[i, d] += dt * v
+            angular_velocity[i, d] += dt * inverse_inertia * (external_torque[i, d] + contact_torque[i, d])
+
+
+@njit(parallel=True, cache=True)
 def half_kick_and_spin(
     velocity, angular_velocity, external_force, contact_force, external_torque, contact_torque,
     inverse_mass, inverse_inertia, dt,
@@ -366,13 +383,19 @@ def advance_particles(state, params, walls, external_force, external_torque=None
     deepest = 0.0
     overflow = 0
     n_contacts = 0
-    for _ in range(n_sub):
-        half_kick_and_drift(state.position, state.velocity, f_ext, state.contact_force, inverse_mass, dt)
+    half_kick_and_drift(state.position, state.velocity, f_ext, state.contact_force, inverse_mass, dt)
+    for sub in range(n_sub):
         _evaluate_contacts(state, params, walls, dt)
-        half_kick_and_spin(
-            state.velocity, state.angular_velocity, f_ext, state.contact_force, t_ext,
-            state.contact_torque, inverse_mass, inverse_inertia, dt,
-        )
+        if sub < n_sub - 1:
+            kick_spin_and_drift(
+                state.position, state.velocity, state.angular_velocity, f_ext, state.contact_force, t_ext,
+                state.contact_torque, inverse_mass, inverse_inertia, dt,
+            )
+        else:
+            half_kick_and_spin(
+                state.velocity, state.angular_velocity, f_ext, state.contact_force, t_ext,
+                state.contact_torque, inverse_mass, inverse_inertia, dt,
+            )
         if n:
             deepest = max(deepest, float(state._max_overlap.max()))
             overflow += int(state._slot_overflow.sum())
