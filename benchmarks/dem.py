@@ -30,6 +30,7 @@ import numba  # noqa: E402
 import numpy as np
 
 from solver.collisions import paper_pipe_walls  # noqa: E402
+from solver.forces import fluid_particle_forces  # noqa: E402
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 
@@ -91,6 +92,23 @@ def time_case(n, solids_fraction, threads, repeats, steps, params):
     }
 
 
+def time_fluid_forces(n, threads, repeats, params):
+    """ns per particle of forces.fluid_particle_forces (all closures on) for random inputs."""
+    numba.set_num_threads(threads)
+    rng = np.random.default_rng(1)
+    state = ParticleState(rng.uniform(2, 20, (n, 3)), rng.normal(0, 5e-3, (n, 3)), rng.normal(0, 1e-3, (n, 3)))
+    u, w, a = (rng.normal(0, s, (n, 3)) for s in (5e-3, 5e-3, 1e-5))
+    phi = rng.uniform(0, 0.5, n)
+    out = fluid_particle_forces(state, params, u, w, a, phi)
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(10):
+            out = fluid_particle_forces(state, params, u, w, a, phi, out=out)
+        samples.append((time.perf_counter() - t0) / 10)
+    return float(np.median(samples)) / n * 1e9
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", help="write the figures to this JSON file")
@@ -116,10 +134,17 @@ def main(argv=None):
                 f"{r['contacts_per_bead']:.2f} contacts/bead, H = {r['bed_height']:.1f})",
                 flush=True,
             )
+    forces_ns = {}
+    for threads in (1, 2):
+        if threads <= max_threads:
+            forces_ns[str(threads)] = time_fluid_forces(args.beads, threads, args.repeats, params)
+            print(f"fluid_particle_forces, N = {args.beads}, threads = {threads}: "
+                  f"{forces_ns[str(threads)]:.1f} ns/particle (once per fluid step)", flush=True)
     key = [r for r in results if r["solids_fraction"] == 0.4 and r["threads"] == 2]
     figures = {
         "dem_ns_per_particle_substep": key[0]["ns_per_particle_substep"] if key else None,
         "cases": results,
+        "fluid_forces_ns_per_particle": forces_ns,
         "machine": {
             "platform": platform.platform(),
             "processor": platform.processor(),
