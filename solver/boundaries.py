@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = ["PipeGeometry", "stepped_pipe", "inlet_profile", "InletForcing", "Outlet", "pipe_fluid",
+           "pipe_flow_diagnostics",
            "CLOSURES", "PAPER_PIPE_DIAMETER"]
 
 CLOSURES = ("extrapolation", "zero_gradient")
@@ -173,3 +174,42 @@ def pipe_fluid(viscosity, superficial_velocity, diameter=PAPER_PIPE_DIAMETER, nz
     fluid = FluidSolver(geometry.solid_mask, viscosity, inlet=inlet, outlet=outlet,
                         periodic=(False, False, False), **solver_kwargs)
     return fluid, geometry
+
+
+def pipe_flow_diagnostics(fluid, geometry, superficial_velocity, interior=(8, 8)):
+    """Health figures of a pipe run (physics.md 7.2, 7.3, 10 test 17), from the last collision.
+
+    Returns a dict: ``flux_ratio[k]`` = sum over the section of u_z at plane k divided by
+    N U (N = fluid nodes per section); ``rho_min``/``rho_max`` over fluid nodes; ``mach_max``;
+    ``transverse_rms`` = rms(u_x, u_y) / U over the interior planes (``interior`` planes cut off
+    at the inlet and outlet ends); ``roughness`` = rms(u_x - mean of its 4 in-plane
+    neighbours) / rms(u_x) over interior nodes whose 4 neighbours are fluid (white noise gives
+    about 1.1, a smooth field much less); ``nut_over_nu_mean`` over fluid nodes."""
+    section = geometry.section_fluid
+    u = np.asarray(fluid.velocity, dtype=np.float64)
+    rho = np.asarray(fluid.density, dtype=np.float64)
+    nz = geometry.nz
+    n_section = geometry.fluid_nodes_per_section
+    flux = u[2][section].sum(axis=0) / (n_section * superficial_velocity)
+    fluid_nodes = ~geometry.solid_mask
+    k_lo, k_hi = interior[0], nz - interior[1]
+    ux = u[0][:, :, k_lo:k_hi]
+    uy = u[1][:, :, k_lo:k_hi]
+    transverse = np.sqrt(np.mean(ux[section] ** 2 + uy[section] ** 2) / 2) / superficial_velocity
+    inner = section.copy()
+    inner[1:-1, 1:-1] &= section[2:, 1:-1] & section[:-2, 1:-1] & section[1:-1, 2:] & section[1:-1, :-2]
+    inner[0, :] = inner[-1, :] = inner[:, 0] = inner[:, -1] = False
+    neighbour_mean = 0.25 * (np.roll(ux, 1, 0) + np.roll(ux, -1, 0) + np.roll(ux, 1, 1) + np.roll(ux, -1, 1))
+    rough_num = np.sqrt(np.mean((ux - neighbour_mean)[inner] ** 2))
+    rough_den = np.sqrt(np.mean(ux[inner] ** 2))
+    speed = np.sqrt((u ** 2).sum(axis=0))
+    return {
+        "flux_ratio": flux,
+        "rho_min": float(rho[fluid_nodes].min()),
+        "rho_max": float(rho[fluid_nodes].max()),
+        "mach_max": float(speed[fluid_nodes].max() / np.sqrt(fluid.lattice.cs2)),
+        "transverse_rms": float(transverse),
+        "roughness": float(rough_num / rough_den) if rough_den > 0 else 0.0,
+        "nut_over_nu_mean": float(np.asarray(fluid.eddy_viscosity)[fluid_nodes].mean() / fluid.viscosity),
+        "finite": bool(np.isfinite(fluid.populations).all()),
+    }
