@@ -38,8 +38,12 @@ def trilinear_weights(position, solid, periodic, base, weights):
     position (N, 3); solid (nx, ny, nz) bool; periodic (3,) bool.
     Fills base (N, 3) int64 with i0 = floor(x_p) (wrapped on periodic axes) and weights (N, 8) with
     W = prod_d [a_d s_d + (1 - a_d)(1 - s_d)], corner index a = 4 a_x + 2 a_y + a_z (P3.2).
-    Returns the number of particles whose 8 nodes are all solid (their weights are left zero, so
-    they neither deposit nor feel the fluid; the caller treats a non-zero count as an error).
+    A particle whose 8 nodes are all solid (it sits in a staircase notch, or overlaps the
+    cylindrical particle wall, which does not coincide with the fluid's staircase, P7.1) is
+    given to its nearest fluid node within the 4 x 4 x 4 neighbourhood, stored as a single
+    corner of weight 1 with the base moved there, so deposit and back-coupling stay exact.
+    Returns the number of particles with no fluid node even there (the caller treats a
+    non-zero count as an error: the particle has left the fluid domain).
     """
     nx, ny, nz = solid.shape
     n = position.shape[0]
@@ -70,8 +74,40 @@ def trilinear_weights(position, solid, periodic, base, weights):
         if total > 0.0:
             for a in range(8):
                 weights[p, a] /= total
-        else:
+            continue
+        best = 1e300
+        bi = -1
+        bj = -1
+        bk = -1
+        for di in range(-1, 3):
+            for dj in range(-1, 3):
+                for dk in range(-1, 3):
+                    i = i0 + di
+                    j = j0 + dj
+                    k = k0 + dk
+                    if not periodic[0] and (i < 0 or i >= nx):
+                        continue
+                    if not periodic[1] and (j < 0 or j >= ny):
+                        continue
+                    if not periodic[2] and (k < 0 or k >= nz):
+                        continue
+                    if solid[i % nx, j % ny, k % nz]:
+                        continue
+                    d2 = ((i - position[p, 0]) ** 2 + (j - position[p, 1]) ** 2
+                          + (k - position[p, 2]) ** 2)
+                    if d2 < best:
+                        best = d2
+                        bi = i % nx
+                        bj = j % ny
+                        bk = k % nz
+        if bi < 0:
             orphans += 1
+        else:
+            # corner a = 0 of a base placed on the nearest fluid node
+            base[p, 0] = bi
+            base[p, 1] = bj
+            base[p, 2] = bk
+            weights[p, 0] = 1.0
     return orphans
 
 

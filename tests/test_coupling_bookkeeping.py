@@ -127,3 +127,25 @@ def test_material_acceleration_of_a_steady_linear_shear_is_zero_and_curl_is_exac
     acc2 = np.empty_like(u)
     coupling.vorticity_and_material_acceleration(u + 1e-4, u, solid, np.zeros(3, bool), vort, acc2)
     np.testing.assert_allclose(acc2[1:], 1e-4, atol=1e-15)
+
+
+def test_a_particle_with_only_solid_neighbours_goes_to_its_nearest_fluid_node():
+    # the particles' cylinder and the fluid's staircase differ (physics.md 7.1): a bead can
+    # overlap the wall into a notch where all 8 surrounding nodes are solid
+    solid = np.ones((6, 6, 6), dtype=bool)
+    solid[1, 1, 2] = False
+    solid[4, 4, 4] = False
+    position = np.array([[2.3, 2.4, 2.5]])
+    work = coupling.CouplingWorkspace(solid, 1)
+    work.update_weights(position)
+    assert work.weights.sum() == pytest.approx(1.0, abs=1e-14)
+    work.deposit(np.array([0.07]))
+    assert work.phi[1, 1, 2] == pytest.approx(0.07, abs=1e-15)
+    field = np.zeros((6, 6, 6))
+    field[1, 1, 2] = 3.0
+    out = np.empty(1)
+    coupling.interpolate_scalar(field, work.base, work.weights, work.periodic, out)
+    assert out[0] == 3.0
+    # and with no fluid node in reach the workspace refuses
+    with pytest.raises(RuntimeError, match="left the fluid domain"):
+        work.update_weights(np.array([[0.2, 4.5, 0.3]]))
