@@ -8,7 +8,8 @@ warm-up (compilation and first touch excluded).
 The beads fill the 540-node pipe (R_w = 13.11) uniformly up to the height H = N V_p/(pi R_w^2 phi),
 on a jittered simple-cubic lattice of spacing (V_p/phi)^(1/3) (0.565 at phi = 0.4: random close
 packing is not needed and random sequential placement jams at 0.38), with random velocities of
-1e-3 (a few cm/s, typical bed collision speeds, physics.md 6) so contacts form and open.
+1e-3 (a few cm/s, typical bed collision speeds, physics.md 6), relaxed for 40 fluid steps so
+that contacts form and open before the timing starts.
 
     python benchmarks/dem.py [--json FILE] [--beads 45000] [--repeats 7] [--steps 3]
 """
@@ -59,19 +60,28 @@ def bed(n, solids_fraction, params, seed=0):
 def time_case(n, solids_fraction, threads, repeats, steps, params):
     numba.set_num_threads(threads)
     position, velocity, walls, height = bed(n, solids_fraction, params)
-    state = ParticleState(position, velocity)
     zero = np.zeros((n, 3))
-    advance_particles(state, params, walls, zero, zero)  # warm-up: compile, first touch
+    # compile, then let the lattice relax for 40 fluid steps so that contacts have formed
+    # (~0.4 per bead at phi = 0.4); every timing starts from this snapshot
+    relaxed = ParticleState(position, velocity)
+    for _ in range(40):
+        advance_particles(relaxed, params, walls, zero, zero)
+    position, velocity = relaxed.position.copy(), relaxed.velocity.copy()
     samples = []
     cpu_samples = []
-    builds = state.neighbour_builds
+    builds = 0
     for _ in range(repeats):
+        # every repeat times the same steps from the same start (the bed evolves otherwise)
+        state = ParticleState(position, velocity)
+        advance_particles(state, params, walls, zero, zero)  # first touch, first list build
+        builds -= state.neighbour_builds
         t0 = time.perf_counter()
         c0 = time.process_time()
         for _ in range(steps):
             diag = advance_particles(state, params, walls, zero, zero)
         samples.append((time.perf_counter() - t0) / (steps * params.dem_substeps))
         cpu_samples.append((time.process_time() - c0) / (steps * params.dem_substeps))
+        builds += state.neighbour_builds
     per_substep = float(np.median(samples))
     substeps = repeats * steps * params.dem_substeps
     return {
@@ -87,7 +97,7 @@ def time_case(n, solids_fraction, threads, repeats, steps, params):
         "cpu_ns_per_particle_substep": float(np.median(cpu_samples)) / n * 1e9,
         "contacts_per_bead": diag.n_contacts / n,
         "neighbour_list_entries_per_bead": len(state.neighbours) / n,
-        "neighbour_list_builds_per_substep": (state.neighbour_builds - builds) / substeps,
+        "neighbour_list_builds_per_substep": builds / substeps,
         "spread_ns": [float(np.min(samples) / n * 1e9), float(np.max(samples) / n * 1e9)],
     }
 
@@ -114,7 +124,7 @@ def main(argv=None):
     ap.add_argument("--json", help="write the figures to this JSON file")
     ap.add_argument("--beads", type=int, default=45000)
     ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--steps", type=int, default=3, help="fluid steps (x10 sub-steps) per timing")
+    ap.add_argument("--steps", type=int, default=5, help="fluid steps (x10 sub-steps) per timing")
     args = ap.parse_args(argv)
     params = ParticleParameters()
     max_threads = numba.config.NUMBA_NUM_THREADS

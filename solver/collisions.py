@@ -203,28 +203,30 @@ def spring_dashpot_contact(
     py = xiy - xin * ny
     pz = xiz - xin * nz
     old_len_sq = xix * xix + xiy * xiy + xiz * xiz
-    new_len_sq = px * px + py * py + pz * pz
-    if new_len_sq > 0.0:
-        scale = math.sqrt(old_len_sq / new_len_sq)
-        px *= scale
-        py *= scale
-        pz *= scale
+    if old_len_sq > 0.0:  # a new contact (zero spring) needs no rotation
+        new_len_sq = px * px + py * py + pz * pz
+        if new_len_sq > 0.0:
+            scale = math.sqrt(old_len_sq / new_len_sq)
+            px *= scale
+            py *= scale
+            pz *= scale
     xix = px + vtx * dt
     xiy = py + vty * dt
     xiz = pz + vtz * dt
     ftx = -kt * xix - etat * vtx
     fty = -kt * xiy - etat * vty
     ftz = -kt * xiz - etat * vtz
-    ft = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+    ft_sq = ftx * ftx + fty * fty + ftz * ftz
     limit = friction * fn
-    if ft > limit:
-        s = limit / ft
+    if ft_sq > limit * limit:  # Coulomb: slide; compare squares to skip the root when sticking
+        s = limit / math.sqrt(ft_sq)
         ftx *= s
         fty *= s
         ftz *= s
-        xix = -(ftx + etat * vtx) / kt
-        xiy = -(fty + etat * vty) / kt
-        xiz = -(ftz + etat * vtz) / kt
+        inverse_kt = 1.0 / kt
+        xix = -(ftx + etat * vtx) * inverse_kt
+        xiy = -(fty + etat * vty) * inverse_kt
+        xiz = -(ftz + etat * vtz) * inverse_kt
     fx = -fn * nx + ftx
     fy = -fn * ny + fty
     fz = -fn * nz + ftz
@@ -389,9 +391,10 @@ def contact_forces_kernel(
                 continue
             dist = math.sqrt(dist_sq)
             overlap = contact_distance - dist
-            nx_ = dx / dist
-            ny_ = dy / dist
-            nz_ = dz / dist
+            inverse_dist = 1.0 / dist
+            nx_ = dx * inverse_dist
+            ny_ = dy * inverse_dist
+            nz_ = dz * inverse_dist
             # v_c = v_i - v_j + (r w_i + r w_j) x n  (physics.md 6)
             sx = radius * (wi0 + angular_velocity[j, 0])
             sy = radius * (wi1 + angular_velocity[j, 1])
