@@ -11,8 +11,8 @@ port can follow it one thread per particle:
   build. A pair closer than one cell edge lies in the 27 surrounding cells. Measured here: with the
   cell list searched every sub-step, ~21 candidates per bead at phi = 0.4 cost ~180 ns per bead
   (branchy loops over 9 short cell columns); the Verlet list leaves ~5 per sub-step.
-* Each particle loops over its neighbour list and the walls and accumulates only its own force and torque
-  ("gather"): no atomics, no pair list. Each pair is evaluated twice (once from each side); the two
+* Each particle loops over its neighbour list and the walls and accumulates only its own force
+  and torque ("gather"): no atomics, no scatter. Each pair is evaluated twice (once from each side); the two
   evaluations are exact floating-point negatives of each other (every quantity is computed from
   negated inputs in the same order), so Newton's third law holds to round-off.
 * Tangential history: fixed-capacity slots per particle, keyed by the partner id (walls have
@@ -28,7 +28,8 @@ import numpy as np
 from numba import njit, prange
 
 # Contact slots per particle: a dense monodisperse bead has at most 12 touching neighbours
-# (kissing number) plus up to 3 walls; 16 leaves one spare.
+# (kissing number) plus up to 3 walls; 16 leaves one spare. Overlaps of ~15 % of r_p in a statically
+# loaded bed could allow a 13th: contacts without a slot are counted (slot_overflow), not lost.
 CONTACT_SLOTS = 16
 EMPTY_SLOT = -1
 # Largest cell grid the neighbour search builds (2^26 cells = 0.5 GB of counters): the paper pipe
