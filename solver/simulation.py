@@ -192,12 +192,11 @@ class FluidizedBed:
             "fluid_f": fl._f[fl._current], "fluid_u": fl._u[fl._current],
             "fluid_u_other": fl._u[1 - fl._current], "fluid_density": fl.density,
             "fluid_eddy_viscosity": fl.eddy_viscosity,
-            "position": st.position, "velocity": st.velocity,
-            "angular_velocity": st.angular_velocity,
-            "previous_acceleration": st.previous_acceleration,
-            "contact_force": st.contact_force, "contact_torque": st.contact_torque,
-            "contact_partner": st.contact_partner, "contact_spring": st.contact_spring,
-            "contact_forces_current": np.array(st.contact_forces_current),
+            # every attribute of the particle state, scratch and neighbour list included: the
+            # summation order of contact forces follows the list, so bit-identical restarts
+            # need it as it was
+            **{f"particle_{k}": np.asarray(v) for k, v in vars(st).items()
+               if isinstance(v, (np.ndarray, bool, int, float))},
             "phi": cp.phi, "phi_previous": cp.phi_previous,
             "velocity_previous": cp.velocity_previous,
         }
@@ -211,10 +210,14 @@ class FluidizedBed:
         fl._u[1 - fl._current][...] = s["fluid_u_other"]
         fl.density[...] = s["fluid_density"]
         fl.eddy_viscosity[...] = s["fluid_eddy_viscosity"]
-        for name in ("position", "velocity", "angular_velocity", "previous_acceleration",
-                     "contact_force", "contact_torque", "contact_partner", "contact_spring"):
-            getattr(st, name)[...] = s[name]
-        st.contact_forces_current = bool(s["contact_forces_current"])
+        for key, value in s.items():
+            if key.startswith("particle_"):
+                name = key[len("particle_"):]
+                current = getattr(st, name)
+                if isinstance(current, np.ndarray):
+                    setattr(st, name, np.array(value, dtype=current.dtype))
+                else:
+                    setattr(st, name, type(current)(value))
         cp.phi[...] = s["phi"]
         cp.phi_previous[...] = s["phi_previous"]
         cp.velocity_previous[...] = s["velocity_previous"]
