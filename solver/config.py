@@ -287,6 +287,15 @@ SCHEMA: dict[str, Any] = {
             "-",
             "subtract a bead's own volume from the solids fraction it feels (physics.md 3.2)",
         ),
+        "acceleration_filter_steps": Key(
+            "float",
+            25.0,
+            "-",
+            "time constant, in fluid steps, of the exponential average of the fluid's Du/Dt "
+            "that the beads feel (1 = none); one-step differences excite a growing period-2 "
+            "mode in dense beds (docs/coupling.md)",
+            low=1.0,
+        ),
         "added_mass_reaction": Key(
             "bool",
             False,
@@ -452,6 +461,7 @@ class NumericsConfig:
     drag_form: str
     precision: str
     exclude_self_volume: bool
+    acceleration_filter_steps: float
     added_mass_reaction: bool
     outlet: str
     forces: ForceSwitches

@@ -344,6 +344,16 @@ def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration,
                 + added_mass_removed * (a_f - particle_acceleration[p, d]))
 
 
+@njit(cache=True, parallel=True)
+def relax_in_time(filtered, raw, weight):
+    """filtered <- filtered + weight (raw - filtered): an exponential moving average over about
+    1/weight steps, in place, on fields of any shape."""
+    flat_f = filtered.reshape(-1)
+    flat_r = raw.reshape(-1)
+    for n in prange(flat_f.size):
+        flat_f[n] += weight * (flat_r[n] - flat_f[n])
+
+
 class CouplingWorkspace:
     """Per-step scratch arrays of the coupling, allocated once (structure of arrays).
 
@@ -362,6 +372,7 @@ class CouplingWorkspace:
         self.phi_previous = np.zeros(shape, dtype=np.float64)
         self.vorticity = np.zeros((3,) + shape, dtype=dtype)
         self.material_acceleration = np.zeros((3,) + shape, dtype=dtype)
+        self.material_acceleration_filtered = np.zeros((3,) + shape, dtype=dtype)
         self.velocity_previous = np.zeros((3,) + shape, dtype=dtype)
 
     def update_weights(self, position: np.ndarray) -> None:

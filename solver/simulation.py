@@ -105,6 +105,7 @@ class FluidizedBed:
         self.forces_out = forces.FluidParticleForces(np.zeros((n, 3)), np.zeros((n, 3)),
                                                      np.zeros((n, 3)), 0)
         self.step_index = 0
+        self.acceleration_filter_steps = float(p.acceleration_filter_steps)
         pp = self.particle_parameters
         # which acceleration terms of F_h the fluid does not receive (coupling.exchange_force)
         self.stress_gradient_removed = 1.0 if pp.stress_gradient else 0.0
@@ -134,7 +135,19 @@ class FluidizedBed:
         coupling.interpolate_vector(fl.velocity, cp.base, cp.weights, cp.periodic, self.u_p)
         coupling.interpolate_vector(cp.vorticity, cp.base, cp.weights, cp.periodic,
                                     self.vorticity_p)
-        coupling.interpolate_vector(cp.material_acceleration, cp.base, cp.weights, cp.periodic,
+        # Du/Dt from one-step differences is dominated by the period-2 (Nyquist) content of the
+        # coupled velocity, which it doubles; fed to the beads through the added-mass and
+        # stress-gradient terms and back through their drag, that mode was measured to grow
+        # ~3 % per step near the wall of a dense bed. An exponential average over
+        # ``acceleration_filter_steps`` steps (default 25 = 3.75 ms, against a bead response
+        # time of ~370 steps) removes it; the beads still see every physical acceleration.
+        if self.acceleration_filter_steps > 1:
+            coupling.relax_in_time(cp.material_acceleration_filtered, cp.material_acceleration,
+                                   1.0 / self.acceleration_filter_steps)
+            acceleration = cp.material_acceleration_filtered
+        else:
+            acceleration = cp.material_acceleration
+        coupling.interpolate_vector(acceleration, cp.base, cp.weights, cp.periodic,
                                     self.material_acceleration_p)
         coupling.interpolate_scalar(cp.phi, cp.base, cp.weights, cp.periodic, self.phi_p)
         if self.params.exclude_self_volume:
@@ -199,6 +212,7 @@ class FluidizedBed:
                if isinstance(v, (np.ndarray, bool, int, float))},
             "phi": cp.phi, "phi_previous": cp.phi_previous,
             "velocity_previous": cp.velocity_previous,
+            "material_acceleration_filtered": cp.material_acceleration_filtered,
         }
 
     def load_state_arrays(self, s):
@@ -221,6 +235,7 @@ class FluidizedBed:
         cp.phi[...] = s["phi"]
         cp.phi_previous[...] = s["phi_previous"]
         cp.velocity_previous[...] = s["velocity_previous"]
+        cp.material_acceleration_filtered[...] = s["material_acceleration_filtered"]
         cp.update_weights(st.position)
 
 

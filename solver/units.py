@@ -250,6 +250,7 @@ class LatticeParameters:
     dem_substeps: int
     drag_form: str
     exclude_self_volume: bool
+    acceleration_filter_steps: float
     added_mass_reaction: bool
     forces: dict
     g: float
@@ -384,6 +385,7 @@ def lattice_parameters(cfg: "Config") -> LatticeParameters:
         dem_substeps=cfg.numerics.dem_substeps,
         drag_form=cfg.numerics.drag_form,
         exclude_self_volume=cfg.numerics.exclude_self_volume,
+        acceleration_filter_steps=cfg.numerics.acceleration_filter_steps,
         added_mass_reaction=cfg.numerics.added_mass_reaction,
         forces=dict(vars(cfg.numerics.forces)),
         g=cfg.gravity * dt**2 / dx,
