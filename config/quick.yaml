@@ -4,18 +4,24 @@
 #
 # Snakemake merges this file over config/config.yaml: keys given here replace the campaign's,
 # and `set` entries are added to (or replace) the campaign's `set`. The bead, fluid, grid
-# spacing and time step stay the paper's; fewer beads in a narrower, shorter pipe, run for a
-# short time. The bed is then only a few bead layers deep and barely steady: the fitted n is a
-# smoke test of the pipeline, not a result.
+# spacing and time step stay the paper's; 500 beads in a 3.1 cm (8-cell) pipe, 0.8 s each.
+# The bed is then a few bead layers deep and only just past its start-up: the fitted n is a
+# smoke test of the pipeline, not a result. (With 1000 or 2000 beads in this pipe the
+# solver of 2026-12-13 08:30 UTC went unstable within 0.1-0.75 s; 500 beads ran.)
 
 velocities: [6.0, 8.0, 9.45, 12.0, 15.25, 18.14, 22.0]
 
 set:
-  particles.count: 2000        # beads (paper: 45 000)
+  particles.count: 500         # beads (paper: 45 000)
   pipe.diameter: 0.031         # m = 8.0 cells (paper: 10.16 cm)
-  pipe.height: 0.2326          # m = 60 cells: above the tallest bed (2000 beads: 1.2 cm / phi)
+  pipe.height: 0.2326          # m = 60 cells: above the tallest bed (about 3 cm here)
   inlet.ramp_time: 0.2         # s
-  run.duration: 1.5            # s
-  run.averaging_start: 0.75    # s
+  run.duration: 0.8            # s = 5333 steps
+  run.averaging_start: 0.4     # s
   run.sample_interval: 0.015   # s
-  run.snapshot_times: [1.5]    # s
+  run.snapshot_times: [0.8]    # s
+
+# Unweighted here: a bed that has not fluidized in 0.8 s (6 and 8 cm/s in this pipe) has a
+# time-averaging standard error near 1e-6 and would carry the whole weighted fit.
+fit:
+  weighted: false

@@ -82,9 +82,9 @@ def test_report_builds(quick_campaign):
 RESUME_CAMPAIGN = """\
 velocities: [9.45, 15.25, 18.14]
 set:
-  run.duration: 0.6
-  run.averaging_start: 0.4
-  run.snapshot_times: [0.6]
+  run.duration: 0.45
+  run.averaging_start: 0.3
+  run.snapshot_times: [0.45]
 """
 
 
@@ -111,7 +111,7 @@ def test_killed_run_resumes_from_its_checkpoint(tmp_path):
             break
         time.sleep(1)
     assert proc.poll() is None, "the run ended before it could be interrupted:\n" + proc.stdout.read()
-    time.sleep(5)  # a few seconds of stepping past the first progress line
+    time.sleep(3)  # a few seconds of stepping past the first progress line
     os.killpg(proc.pid, signal.SIGINT)
     proc.communicate(timeout=120)
     assert not (workdir / target).exists()
