@@ -37,9 +37,10 @@ __all__ = ["FluidSolver", "COLLISIONS", "fused_step"]
 
 COLLISIONS = ("hybrid", "regularized", "bgk")
 
-# z nodes per block; scratch rows (see the R_* indices). 56 rows x 32 nodes x 8 bytes = 14 KiB,
-# well inside the 32 KiB L1 of this machine's cores.
-BLOCK = 32
+# z nodes per block; scratch rows (see the R_* indices). 56 rows x 128 nodes x 8 bytes = 57 KiB:
+# L2-resident. Measured on the 28x28x128 pipe (1 thread, f64): 124 ns/node at BLOCK = 32,
+# 115 at 64, 98 at 128 -- longer runs per population stream let the hardware prefetcher work.
+BLOCK = 128
 R_FIN = 0  # 19 rows: gathered (post-streaming) populations; row 0 = rest (zero on FCHC18)
 R_FOUT = 19  # 19 rows: post-collision populations
 R_FX, R_FY, R_FZ = 38, 39, 40  # user force density
@@ -122,7 +123,7 @@ def _node_moments(values, c, nq):
 @njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
 def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source,
                solid, fluidity, columns, column_class, wall_u, has_wall_u,
-               c, cf, w, opp, row_offset, pflags, hybrid,
+               c, cf, w, opp, row_offset, cf_full, w_full, pflags, hybrid, bgk,
                has_inlet, k_in, u_in, inlet_closure, has_outlet, outlet_closure,
                prm, nthreads):
     """One fused step: gather (stream + bounce-back + open-end closures), collide, write.
@@ -132,7 +133,9 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
     rho_out, nut_out receive this collision's Guo velocity, density and eddy viscosity.
     ``columns`` lists the (i, j) columns holding at least one fluid node; ``column_class`` is
     0 (all fluid), 1 (all solid) or 2 (mixed) for every column. ``c`` is the int velocity set,
-    ``cf`` the same as floats of the population dtype. ``prm`` holds the scalars (P_*).
+    ``cf`` the same as floats of the population dtype; ``cf_full``/``w_full`` are the 19
+    scratch-row velocities and weights (rest first; weight 0 there on FCHC18). ``prm`` holds the
+    scalars (P_*).
     """
     nq = c.shape[0]
     nx, ny, nz = solid.shape
@@ -153,7 +156,6 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
     smag = prm[P_SMAG]
     sigma = prm[P_SIGMA]
     one_m_sigma = one - sigma
-    beta_bgk = prm[P_BGK]
     w0 = prm[P_W0]
     wa = prm[P_WA]
     wd = prm[P_WD]
@@ -505,51 +507,85 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
                     p2xy = (rp * ux * uy + a * mxy + two * b * hxy) * inv_2lam
                     p2xz = (rp * ux * uz + a * mxz + two * b * hxz) * inv_2lam
                     p2yz = (rp * uy * uz + a * myz + two * b * hyz) * inv_2lam
-                    # plain BGK (verification only): add (1 - om)(f - f^eq - f^neq,reg)
-                    ba = beta_bgk * a
-                    p0 -= ba * (rho * (one - cs2 * usq * inv_2lam) - cs2 * (nxx + nyy + nzz) * inv_2lam)
-                    p1x -= ba * jx * inv_cs2
-                    p1y -= ba * jy * inv_cs2
-                    p1z -= ba * jz * inv_cs2
-                    p2xx -= ba * (rho * ux * ux + nxx) * inv_2lam
-                    p2yy -= ba * (rho * uy * uy + nyy) * inv_2lam
-                    p2zz -= ba * (rho * uz * uz + nzz) * inv_2lam
-                    p2xy -= ba * (rho * ux * uy + nxy) * inv_2lam
-                    p2xz -= ba * (rho * ux * uz + nxz) * inv_2lam
-                    p2yz -= ba * (rho * uy * uz + nyz) * inv_2lam
-                    s[R_FOUT + 0, kk] = w0 * p0 + ba * f0
+                    s[R_FOUT + 0, kk] = w0 * p0
                     ex = p0 + p2xx
                     ey = p0 + p2yy
                     ez = p0 + p2zz
-                    s[R_FOUT + 1, kk] = wa * (ex + p1x) + ba * f1
-                    s[R_FOUT + 2, kk] = wa * (ex - p1x) + ba * f2
-                    s[R_FOUT + 3, kk] = wa * (ey + p1y) + ba * f3
-                    s[R_FOUT + 4, kk] = wa * (ey - p1y) + ba * f4
-                    s[R_FOUT + 5, kk] = wa * (ez + p1z) + ba * f5
-                    s[R_FOUT + 6, kk] = wa * (ez - p1z) + ba * f6
+                    s[R_FOUT + 1, kk] = wa * (ex + p1x)
+                    s[R_FOUT + 2, kk] = wa * (ex - p1x)
+                    s[R_FOUT + 3, kk] = wa * (ey + p1y)
+                    s[R_FOUT + 4, kk] = wa * (ey - p1y)
+                    s[R_FOUT + 5, kk] = wa * (ez + p1z)
+                    s[R_FOUT + 6, kk] = wa * (ez - p1z)
                     exy = p0 + p2xx + p2yy
                     exz = p0 + p2xx + p2zz
                     eyz = p0 + p2yy + p2zz
                     txy = two * p2xy
                     txz = two * p2xz
                     tyz = two * p2yz
-                    s[R_FOUT + 7, kk] = wd * (exy + txy + p1x + p1y) + ba * f7
-                    s[R_FOUT + 8, kk] = wd * (exy + txy - p1x - p1y) + ba * f8
-                    s[R_FOUT + 9, kk] = wd * (exy - txy + p1x - p1y) + ba * f9
-                    s[R_FOUT + 10, kk] = wd * (exy - txy - p1x + p1y) + ba * f10
-                    s[R_FOUT + 11, kk] = wd * (exz + txz + p1x + p1z) + ba * f11
-                    s[R_FOUT + 12, kk] = wd * (exz + txz - p1x - p1z) + ba * f12
-                    s[R_FOUT + 13, kk] = wd * (exz - txz + p1x - p1z) + ba * f13
-                    s[R_FOUT + 14, kk] = wd * (exz - txz - p1x + p1z) + ba * f14
-                    s[R_FOUT + 15, kk] = wd * (eyz + tyz + p1y + p1z) + ba * f15
-                    s[R_FOUT + 16, kk] = wd * (eyz + tyz - p1y - p1z) + ba * f16
-                    s[R_FOUT + 17, kk] = wd * (eyz - tyz + p1y - p1z) + ba * f17
-                    s[R_FOUT + 18, kk] = wd * (eyz - tyz - p1y + p1z) + ba * f18
+                    s[R_FOUT + 7, kk] = wd * (exy + txy + p1x + p1y)
+                    s[R_FOUT + 8, kk] = wd * (exy + txy - p1x - p1y)
+                    s[R_FOUT + 9, kk] = wd * (exy - txy + p1x - p1y)
+                    s[R_FOUT + 10, kk] = wd * (exy - txy - p1x + p1y)
+                    s[R_FOUT + 11, kk] = wd * (exz + txz + p1x + p1z)
+                    s[R_FOUT + 12, kk] = wd * (exz + txz - p1x - p1z)
+                    s[R_FOUT + 13, kk] = wd * (exz - txz + p1x - p1z)
+                    s[R_FOUT + 14, kk] = wd * (exz - txz - p1x + p1z)
+                    s[R_FOUT + 15, kk] = wd * (eyz + tyz + p1y + p1z)
+                    s[R_FOUT + 16, kk] = wd * (eyz + tyz - p1y - p1z)
+                    s[R_FOUT + 17, kk] = wd * (eyz - tyz + p1y - p1z)
+                    s[R_FOUT + 18, kk] = wd * (eyz - tyz - p1y + p1z)
                     s[R_RHO, kk] = rho
                     s[R_UX, kk] = ux
                     s[R_UY, kk] = uy
                     s[R_UZ, kk] = uz
                     s[R_NUT, kk] = kappa * (tau - tau0)
+                # ---- plain BGK (verification only): add (1 - om)(f - f^eq - f^neq,reg), i.e.
+                # the non-equilibrium the regularization discards. A separate scalar pass keeps
+                # this branch out of the vectorized collision loop (it cost 8 % there).
+                if bgk:
+                    for kk in range(n):
+                        rho = s[R_RHO, kk]
+                        ux = s[R_UX, kk]
+                        uy = s[R_UY, kk]
+                        uz = s[R_UZ, kk]
+                        tau = tau0 + s[R_NUT, kk] / kappa
+                        a = one - one / tau
+                        pxx = zero
+                        pyy = zero
+                        pzz = zero
+                        pxy = zero
+                        pxz = zero
+                        pyz = zero
+                        jx = zero
+                        jy = zero
+                        jz = zero
+                        for q in range(19):
+                            fq = s[R_FIN + q, kk]
+                            cx = cf_full[q, 0]
+                            cy = cf_full[q, 1]
+                            cz = cf_full[q, 2]
+                            jx += cx * fq
+                            jy += cy * fq
+                            jz += cz * fq
+                            pxx += cx * cx * fq
+                            pyy += cy * cy * fq
+                            pzz += cz * cz * fq
+                            pxy += cx * cy * fq
+                            pxz += cx * cz * fq
+                            pyz += cy * cz * fq
+                        usq = ux * ux + uy * uy + uz * uz
+                        iso = rho * (cs2 + eq_iso * usq)
+                        # f^eq + f^neq,reg with the raw Pi^neq: w [A0 + c.A1 + c c : A2]
+                        a0 = rho * (one - cs2 * usq * inv_2lam) - cs2 * (pxx + pyy + pzz - (two + one) * iso - rho * usq) * inv_2lam
+                        for q in range(19):
+                            cx = cf_full[q, 0]
+                            cy = cf_full[q, 1]
+                            cz = cf_full[q, 2]
+                            proj = w_full[q] * (a0 + (cx * jx + cy * jy + cz * jz) * inv_cs2
+                                                + ((cx * cx * (pxx - iso) + cy * cy * (pyy - iso) + cz * cz * (pzz - iso))
+                                                   + two * (cx * cy * pxy + cx * cz * pxz + cy * cz * pyz)) * inv_2lam)
+                            s[R_FOUT + q, kk] += a * (s[R_FIN + q, kk] - proj)
                 # ---- write back; solid nodes of mixed columns keep zeros
                 if own_class == 0:
                     for q in range(nq):
@@ -708,6 +744,9 @@ class FluidSolver:
         self._w = np.ascontiguousarray(lat.w.astype(dtype))
         self._opp = np.ascontiguousarray(lat.opp.astype(np.int64))
         self._row_offset = 0 if lat.has_rest else 1
+        self._cf_full = np.ascontiguousarray(np.vstack([np.zeros((1, 3)), MOVING_VELOCITIES]).astype(dtype))
+        moving_weights = lat.w[1:] if lat.has_rest else lat.w
+        self._w_full = np.ascontiguousarray(np.concatenate([[lat.weight_rest], moving_weights]).astype(dtype))
         self._pflags = np.array(self.periodic, dtype=np.bool_)
 
         prm = np.zeros(NPARAMS, dtype=np.float64)
@@ -798,7 +837,8 @@ class FluidSolver:
                        self.eddy_viscosity, self.force, self.mass_source,
                        self.solid_mask, self._fluidity, self._columns, self._column_class,
                        self._wall_u, self._has_wall_u,
-                       self._c, self._cf, self._w, self._opp, self._row_offset, self._pflags, hybrid,
+                       self._c, self._cf, self._w, self._opp, self._row_offset, self._cf_full, self._w_full,
+                       self._pflags, hybrid, self.collision == "bgk",
                        self.inlet is not None, k_in, self._u_in, inlet_closure,
                        self.outlet is not None, outlet_closure, self._prm, nthreads)
             self._current = dst
