@@ -27,13 +27,15 @@ is refused with "too many memory checks needed", conventions.md). Fully solid co
 
 from __future__ import annotations
 
+import types
+
 import numba
 import numpy as np
 from numba import njit, prange
 
 from .lattice import MOVING_VELOCITIES, Lattice, get_lattice
 
-__all__ = ["FluidSolver", "COLLISIONS", "fused_step"]
+__all__ = ["FluidSolver", "COLLISIONS", "fused_step", "fused_step_serial"]
 
 COLLISIONS = ("hybrid", "regularized", "bgk")
 
@@ -120,8 +122,7 @@ def _node_moments(values, c, nq):
     return rho, jx, jy, jz
 
 
-@njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)
-def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source,
+def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source,
                solid, fluidity, columns, column_class, wall_u, has_wall_u,
                c, cf, w, opp, row_offset, cf_full, w_full, pflags, hybrid, bgk,
                has_inlet, k_in, u_in, inlet_closure, has_outlet, outlet_closure,
@@ -620,6 +621,27 @@ def fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source
                         u_out[2, i, j, k] = s[R_UZ, kk] if fluid_node else zero
 
 
+def _renamed(function, name):
+    """A copy of a Python function under another name, so that its serial and parallel
+    compilations get separate numba cache entries."""
+    code = function.__code__.replace(co_name=name, co_qualname=name)
+    copy = types.FunctionType(code, function.__globals__, name, function.__defaults__, function.__closure__)
+    copy.__doc__ = function.__doc__
+    return copy
+
+
+# Two compilations of the same kernel: threads over column chunks, and a serial one for small
+# grids, where a parallel region (~3 us with OpenMP, far more on a loaded machine: measured 12 ms
+# per step of an 18x1x4 channel with 2 threads under load 4) costs more than the step itself.
+fused_step = njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)(
+    _renamed(_fused_step, "fused_step"))
+fused_step_serial = njit(cache=True, error_model="numpy", fastmath=_FASTMATH)(
+    _renamed(_fused_step, "fused_step_serial"))
+
+# Below this many fluid nodes the solver runs the serial kernel unless told otherwise.
+PARALLEL_MIN_FLUID_NODES = 20_000
+
+
 def _as_bool_tuple(periodic, name="periodic"):
     if isinstance(periodic, (bool, np.bool_)):
         return (bool(periodic),) * 3
@@ -648,6 +670,8 @@ class FluidSolver:
     initial_velocity : (3, nx, ny, nz) or None (rest); the state starts at f^eq(rho_0, u).
     wall_velocity : (3, nx, ny) velocity of the solid nodes of each column (moving walls), or None.
     dtype : np.float64 (default) or np.float32.
+    threads : threads for ``step``; None (default) uses numba's thread count, or the serial kernel
+        below PARALLEL_MIN_FLUID_NODES fluid nodes.
 
     Attributes follow docs/architecture.md: ``force`` (3, nx, ny, nz) and ``mass_source``
     (nx, ny, nz) are written by the user and used at the next ``step``; ``density``,
@@ -659,7 +683,7 @@ class FluidSolver:
     def __init__(self, solid_mask, viscosity, lattice="D3Q19", collision="hybrid",
                  smagorinsky_constant=0.1, hybrid_sigma=0.99, periodic=(False, False, False),
                  inlet=None, outlet=None, density=8.0, initial_velocity=None, wall_velocity=None,
-                 dtype=np.float64):
+                 dtype=np.float64, threads=None):
         self.lattice: Lattice = get_lattice(lattice)
         lat = self.lattice
         moving = lat.c[1:] if lat.has_rest else lat.c
@@ -737,6 +761,9 @@ class FluidSolver:
         self._columns = np.ascontiguousarray(np.argwhere(~all_solid).astype(np.int64))
         self._fluidity = (~solid).astype(dtype)
         self.fluid_node_count = int((~solid).sum())
+        if threads is not None and int(threads) < 1:
+            raise ValueError(f"threads: got {threads!r}; need >= 1 or None")
+        self.threads = None if threads is None else int(threads)
 
         q = lat.q
         self._c = np.ascontiguousarray(lat.c.astype(np.int64))
@@ -820,7 +847,10 @@ class FluidSolver:
     # ------------------------------------------------------------------ stepping
     def step(self, n=1):
         """Advance n steps: collide (with ``force`` and ``mass_source``), stream, boundaries."""
-        nthreads = numba.get_num_threads()
+        nthreads = numba.get_num_threads() if self.threads is None else min(self.threads, numba.get_num_threads())
+        if self.threads is None and self.fluid_node_count < PARALLEL_MIN_FLUID_NODES:
+            nthreads = 1
+        kernel = fused_step if nthreads > 1 else fused_step_serial
         inlet_closure = CLOSURE_EXTRAPOLATION
         outlet_closure = CLOSURE_EXTRAPOLATION
         if self.inlet is not None and self.inlet.closure == "zero_gradient":
@@ -833,7 +863,7 @@ class FluidSolver:
             self._prm[P_RAMP] = self._ramp_factor(self.time_step + 1)
             src = self._current
             dst = 1 - src
-            fused_step(self._f[src], self._f[dst], self._u[src], self._u[dst], self.density,
+            kernel(self._f[src], self._f[dst], self._u[src], self._u[dst], self.density,
                        self.eddy_viscosity, self.force, self.mass_source,
                        self.solid_mask, self._fluidity, self._columns, self._column_class,
                        self._wall_u, self._has_wall_u,
