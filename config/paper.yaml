@@ -43,6 +43,7 @@ numerics:
     shear_lift: true
     rotation_lift: true
     added_mass: true
+    stress_gradient: false     # rho_f Du/Dt: unstable explicit in dense beds (docs/coupling.md)
     gravity: true
     rotational_drag: true
 

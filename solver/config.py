@@ -321,7 +321,13 @@ SCHEMA: dict[str, Any] = {
                 "bool", True, "-", _FORCE_DOC.format("added-mass C_M terms (4.4)")
             ),
             "stress_gradient": Key(
-                "bool", True, "-", _FORCE_DOC.format("stress-gradient rho_f Du/Dt term (4.4)")
+                "bool",
+                False,
+                "-",
+                _FORCE_DOC.format("stress-gradient rho_f Du/Dt term (4.4)")
+                + "; off by default: explicit in time it grew a mode at the wall nodes of dense "
+                "beds, with or without its reaction on the fluid (docs/coupling.md), and the "
+                "mixture-density gravity term already carries the mean pressure gradient",
             ),
             "gravity": Key(
                 "bool", True, "-", _FORCE_DOC.format("gravity-buoyancy (rho_p - rho_bar) g")
