@@ -27,15 +27,13 @@ is refused with "too many memory checks needed", conventions.md). Fully solid co
 
 from __future__ import annotations
 
-import types
-
 import numba
 import numpy as np
 from numba import njit, prange
 
 from .lattice import MOVING_VELOCITIES, Lattice, get_lattice
 
-__all__ = ["FluidSolver", "COLLISIONS", "fused_step", "fused_step_serial"]
+__all__ = ["FluidSolver", "COLLISIONS", "fused_step"]
 
 COLLISIONS = ("hybrid", "regularized", "bgk")
 
@@ -309,9 +307,11 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     s[R_FY, kk] = fy_col[kk]
                     s[R_FZ, kk] = fz_col[kk]
                     s[R_PHI, kk] = phi_col[kk]
-                    s[R_FLUID, kk] = fl_blk[kk]
                     s[R_GAIN, kk] = zero
                     s[R_UIN, kk] = uin_column
+                if own_class != 0:  # the fluid flag row is only read by the mixed-column write-back
+                    for kk in range(n):
+                        s[R_FLUID, kk] = fl_blk[kk]
                 if has_inlet and k0 <= k_in < k0 + n and not solid[i, j, k_in]:
                     s[R_GAIN, k_in - k0] = one
                 # ---- finite-difference strain of the previous velocity (hybrid, physics.md 7.2):
@@ -337,7 +337,24 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     flxm = fluidity[im, j, blk]
                     flyp = fluidity[i, jp, blk]
                     flym = fluidity[i, jm, blk]
-                    for kk in range(n):
+                    interior_column = (wxp * wxm * wyp * wym == one and column_class[ip, j] == 0
+                                       and column_class[im, j] == 0 and column_class[i, jp] == 0
+                                       and column_class[i, jm] == 0)
+                    if interior_column:
+                        # all four neighbour columns fluid: plain central differences
+                        for kk in range(n):
+                            dux_dx = half * (uxp[kk] - uxm[kk])
+                            duy_dx = half * (uyp[kk] - uym[kk])
+                            duz_dx = half * (uzp[kk] - uzm[kk])
+                            dux_dy = half * (vxp[kk] - vxm[kk])
+                            duy_dy = half * (vyp[kk] - vym[kk])
+                            duz_dy = half * (vzp[kk] - vzm[kk])
+                            s[R_SXX, kk] = dux_dx
+                            s[R_SYY, kk] = duy_dy
+                            s[R_SXY, kk] = half * (dux_dy + duy_dx)
+                            s[R_SXZ, kk] = half * duz_dx
+                            s[R_SYZ, kk] = half * duz_dy
+                    for kk in range(n if not interior_column else 0):
                         ap = wxp * flxp[kk]
                         am = wxm * flxm[kk]
                         gx = one - half * ap * am
@@ -621,22 +638,11 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                         u_out[2, i, j, k] = s[R_UZ, kk] if fluid_node else zero
 
 
-def _renamed(function, name):
-    """A copy of a Python function under another name, so that its serial and parallel
-    compilations get separate numba cache entries."""
-    code = function.__code__.replace(co_name=name, co_qualname=name)
-    copy = types.FunctionType(code, function.__globals__, name, function.__defaults__, function.__closure__)
-    copy.__doc__ = function.__doc__
-    return copy
-
-
-# Two compilations of the same kernel: threads over column chunks, and a serial one for small
-# grids, where a parallel region (~3 us with OpenMP, far more on a loaded machine: measured 12 ms
-# per step of an 18x1x4 channel with 2 threads under load 4) costs more than the step itself.
-fused_step = njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)(
-    _renamed(_fused_step, "fused_step"))
-fused_step_serial = njit(cache=True, error_model="numpy", fastmath=_FASTMATH)(
-    _renamed(_fused_step, "fused_step_serial"))
+# The serial case runs this same parallel compilation with numba's thread count set to 1: the
+# parfor-outlined kernel measured 94 CPU ns/node on the pipe against 140 for a parallel=False
+# compilation of the same source, and 1 thread avoids the parallel region's wake-up cost, which
+# on a loaded machine reached 12 ms per step of an 18x1x4 channel with 2 threads.
+fused_step = njit(parallel=True, cache=True, error_model="numpy", fastmath=_FASTMATH)(_fused_step)
 
 # Below this many fluid nodes the solver runs the serial kernel unless told otherwise.
 PARALLEL_MIN_FLUID_NODES = 20_000
@@ -850,7 +856,6 @@ class FluidSolver:
         nthreads = numba.get_num_threads() if self.threads is None else min(self.threads, numba.get_num_threads())
         if self.threads is None and self.fluid_node_count < PARALLEL_MIN_FLUID_NODES:
             nthreads = 1
-        kernel = fused_step if nthreads > 1 else fused_step_serial
         inlet_closure = CLOSURE_EXTRAPOLATION
         outlet_closure = CLOSURE_EXTRAPOLATION
         if self.inlet is not None and self.inlet.closure == "zero_gradient":
@@ -859,20 +864,25 @@ class FluidSolver:
             outlet_closure = CLOSURE_ZERO_GRADIENT
         k_in = self.inlet.plane if self.inlet is not None else -1
         hybrid = self.collision == "hybrid"
-        for _ in range(int(n)):
-            self._prm[P_RAMP] = self._ramp_factor(self.time_step + 1)
-            src = self._current
-            dst = 1 - src
-            kernel(self._f[src], self._f[dst], self._u[src], self._u[dst], self.density,
-                       self.eddy_viscosity, self.force, self.mass_source,
-                       self.solid_mask, self._fluidity, self._columns, self._column_class,
-                       self._wall_u, self._has_wall_u,
-                       self._c, self._cf, self._w, self._opp, self._row_offset, self._cf_full, self._w_full,
-                       self._pflags, hybrid, self.collision == "bgk",
-                       self.inlet is not None, k_in, self._u_in, inlet_closure,
-                       self.outlet is not None, outlet_closure, self._prm, nthreads)
-            self._current = dst
-            self.time_step += 1
+        previous_threads = numba.get_num_threads()
+        numba.set_num_threads(nthreads)
+        try:
+            for _ in range(int(n)):
+                self._prm[P_RAMP] = self._ramp_factor(self.time_step + 1)
+                src = self._current
+                dst = 1 - src
+                fused_step(self._f[src], self._f[dst], self._u[src], self._u[dst], self.density,
+                           self.eddy_viscosity, self.force, self.mass_source,
+                           self.solid_mask, self._fluidity, self._columns, self._column_class,
+                           self._wall_u, self._has_wall_u,
+                           self._c, self._cf, self._w, self._opp, self._row_offset, self._cf_full, self._w_full,
+                           self._pflags, hybrid, self.collision == "bgk",
+                           self.inlet is not None, k_in, self._u_in, inlet_closure,
+                           self.outlet is not None, outlet_closure, self._prm, nthreads)
+                self._current = dst
+                self.time_step += 1
+        finally:
+            numba.set_num_threads(previous_threads)
 
     # ------------------------------------------------------------------ diagnostics
     def mach_number_max(self):
