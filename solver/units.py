@@ -289,19 +289,21 @@ def _grid(cfg: "Config") -> tuple[float, float, int, int]:
     if not MIN_PIPE_DIAMETER_CELLS <= diameter_cells <= MAX_PIPE_DIAMETER_CELLS:
         raise ConfigError(
             f"pipe.diameter = {cfg.pipe.diameter:.6g}: is {diameter_cells:.6g} grid cells "
-            f"(dx = {dx:.6g} m); must be between {MIN_PIPE_DIAMETER_CELLS:g} and "
-            f"{MAX_PIPE_DIAMETER_CELLS:g} cells"
+            f"(dx = particles.radius / numerics.particle_radius_cells = {dx:.6g} m); "
+            f"must be between {MIN_PIPE_DIAMETER_CELLS:g} and {MAX_PIPE_DIAMETER_CELLS:g} cells"
         )
     layers = cfg.pipe.height / dx
     if not layers <= MAX_NODES:
         raise ConfigError(
             f"pipe.height = {cfg.pipe.height:.6g}: is {layers:.3g} grid layers "
-            f"(dx = {dx:.6g} m); must give <= {MAX_NODES:.0e} nodes"
+            f"(dx = particles.radius / numerics.particle_radius_cells = {dx:.6g} m); "
+            f"must give <= {MAX_NODES:.0e} nodes"
         )
     nz = _steps(cfg.pipe.height, dx)
     if nz < MIN_LAYERS:
         raise ConfigError(
-            f"pipe.height = {cfg.pipe.height:.6g}: is {nz} grid layers (dx = {dx:.6g} m); "
+            f"pipe.height = {cfg.pipe.height:.6g}: is {nz} grid layers "
+            f"(dx = particles.radius / numerics.particle_radius_cells = {dx:.6g} m); "
             f"must be >= {MIN_LAYERS} layers ({MIN_LAYERS * dx:.6g} m)"
         )
     n = pipe_cross_section_size(diameter_cells)
