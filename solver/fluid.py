@@ -55,8 +55,8 @@ NROWS = 56
 # Scalar parameters travel in one array of the population dtype, so a float32 run does not
 # promote to float64 through Python-float literals.
 (P_ONE, P_HALF, P_TWO, P_ZERO, P_CS2, P_INV_CS2, P_INV_LAM, P_INV_2LAM, P_EQ_ISO, P_KAPPA,
- P_TAU0, P_SMAG, P_SIGMA, P_BGK, P_W0, P_WA, P_WD, P_RHO0, P_RAMP, P_RHO_OUT) = range(20)
-NPARAMS = 20
+ P_TAU0, P_SMAG, P_SIGMA, P_W0, P_WA, P_WD, P_RHO0, P_RAMP, P_RHO_OUT) = range(19)
+NPARAMS = 19
 
 CLOSURE_EXTRAPOLATION = 0
 CLOSURE_ZERO_GRADIENT = 1
@@ -793,7 +793,6 @@ class FluidSolver:
         prm[P_TAU0] = tau0
         prm[P_SMAG] = 2.0 * smagorinsky_constant ** 2 / lat.kappa ** 2  # = 18 C_S^2 (physics.md 2)
         prm[P_SIGMA] = self.hybrid_sigma
-        prm[P_BGK] = 1.0 if collision == "bgk" else 0.0
         prm[P_W0], prm[P_WA], prm[P_WD] = lat.weight_rest, lat.weight_axis, lat.weight_diagonal
         prm[P_RHO0] = self.reference_density
         prm[P_RAMP] = 1.0
