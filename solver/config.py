@@ -296,6 +296,16 @@ SCHEMA: dict[str, Any] = {
             "mode in dense beds (docs/coupling.md)",
             low=1.0,
         ),
+        "coupling_smoothing": Key(
+            "float",
+            0.1,
+            "-",
+            "share of the back-coupling momentum each fluid node exchanges with each fluid face "
+            "neighbour per step (one conservative diffusion pass; 0 = none); without it dense "
+            "beds grew a local flow at the staircase wall (docs/coupling.md)",
+            low=0.0,
+            high=1.0 / 6.0,
+        ),
         "added_mass_reaction": Key(
             "bool",
             False,
@@ -468,6 +478,7 @@ class NumericsConfig:
     precision: str
     exclude_self_volume: bool
     acceleration_filter_steps: float
+    coupling_smoothing: float
     added_mass_reaction: bool
     outlet: str
     forces: ForceSwitches

@@ -344,6 +344,68 @@ def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration,
                 + added_mass_removed * (a_f - particle_acceleration[p, d]))
 
 
+@njit(cache=True)
+def _face_neighbour(i, j, k, d, shape, periodic):
+    """Index of face neighbour d (0-5: +x, -x, +y, -y, +z, -z); -1 components when outside.
+
+    Indices are cast to int64: a prange index may be unsigned, and unsigned + signed is a
+    float in numba."""
+    i = np.int64(i)
+    j = np.int64(j)
+    k = np.int64(k)
+    step = np.int64(1) if d % 2 == 0 else np.int64(-1)
+    axis = d // 2
+    ii = i + step if axis == 0 else i
+    jj = j + step if axis == 1 else j
+    kk = k + step if axis == 2 else k
+    if periodic[0]:
+        ii %= shape[0]
+    if periodic[1]:
+        jj %= shape[1]
+    if periodic[2]:
+        kk %= shape[2]
+    if ii < 0 or ii >= shape[0] or jj < 0 or jj >= shape[1] or kk < 0 or kk >= shape[2]:
+        return -1, -1, -1
+    return ii, jj, kk
+
+
+@njit(cache=True, parallel=True)
+def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
+    """Diffuse the back-coupling momentum over face neighbours, conserving it exactly.
+
+    The momentum a node receives is G_n = (1 - phi_n) F_n. Each fluid node exchanges a
+    ``share`` of the difference of G with each fluid face neighbour (one explicit diffusion
+    step, pairwise antisymmetric, so sum_n G_n and hence sum_n (1 - phi_n) F_n = -sum_p F_h
+    are unchanged), then F_n = G_n / (1 - phi_n). Without it, the renormalised weights next
+    to the staircase wall pile several beads' reaction onto single nodes (phi_n up to 0.7), and
+    that grid-scale force drove a growing local flow in dense beds (docs/coupling.md); the
+    diffusion-based smoothing of coupling fields is standard in CFD-DEM (Capecelatro &
+    Desjardins 2013, J. Comput. Phys. 238:1; Sun & Xiao 2015, J. Comput. Phys. 301:289)."""
+    nc, nx, ny, nz = force.shape
+    shape = (nx, ny, nz)
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                for c in range(nc):
+                    scratch[c, i, j, k] = force[c, i, j, k] * (
+                        1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                if solid[i, j, k]:
+                    continue
+                fluid_fraction = 1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION)
+                for c in range(nc):
+                    own = scratch[c, i, j, k]
+                    total = own
+                    for d in range(6):
+                        ii, jj, kk = _face_neighbour(i, j, k, d, shape, periodic)
+                        if ii < 0 or solid[ii, jj, kk]:
+                            continue
+                        total += share * (scratch[c, ii, jj, kk] - own)
+                    force[c, i, j, k] = total / fluid_fraction
+
+
 @njit(cache=True, parallel=True)
 def relax_in_time(filtered, raw, weight):
     """filtered <- filtered + weight (raw - filtered): an exponential moving average over about
@@ -373,6 +435,7 @@ class CouplingWorkspace:
         self.vorticity = np.zeros((3,) + shape, dtype=dtype)
         self.material_acceleration = np.zeros((3,) + shape, dtype=dtype)
         self.material_acceleration_filtered = np.zeros((3,) + shape, dtype=dtype)
+        self.force_scratch = np.zeros((3,) + shape, dtype=dtype)
         self.velocity_previous = np.zeros((3,) + shape, dtype=dtype)
 
     def update_weights(self, position: np.ndarray) -> None:

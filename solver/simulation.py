@@ -106,6 +106,7 @@ class FluidizedBed:
                                                      np.zeros((n, 3)), 0)
         self.step_index = 0
         self.acceleration_filter_steps = float(p.acceleration_filter_steps)
+        self.coupling_smoothing = float(p.coupling_smoothing)
         pp = self.particle_parameters
         # which acceleration terms of F_h the fluid does not receive (coupling.exchange_force)
         self.stress_gradient_removed = 1.0 if pp.stress_gradient else 0.0
@@ -169,6 +170,9 @@ class FluidizedBed:
         fl.force[...] = 0.0
         coupling.spread_reaction_force(cp.base, cp.weights, self.reaction_buffer, cp.phi,
                                        cp.periodic, fl.force)
+        if self.coupling_smoothing > 0.0:
+            coupling.smooth_momentum_exchange(fl.force, cp.phi, cp.solid, cp.periodic,
+                                              self.coupling_smoothing, cp.force_scratch)
         # (7, early) keep u^n before the fluid step replaces it: Du/Dt at the next step
         cp.velocity_previous[...] = fl.velocity
         # (5) collide, stream, boundaries

@@ -251,6 +251,7 @@ class LatticeParameters:
     drag_form: str
     exclude_self_volume: bool
     acceleration_filter_steps: float
+    coupling_smoothing: float
     added_mass_reaction: bool
     forces: dict
     g: float
@@ -388,6 +389,7 @@ def lattice_parameters(cfg: "Config") -> LatticeParameters:
         drag_form=cfg.numerics.drag_form,
         exclude_self_volume=cfg.numerics.exclude_self_volume,
         acceleration_filter_steps=cfg.numerics.acceleration_filter_steps,
+        coupling_smoothing=cfg.numerics.coupling_smoothing,
         added_mass_reaction=cfg.numerics.added_mass_reaction,
         forces=dict(vars(cfg.numerics.forces)),
         g=cfg.gravity * dt**2 / dx,

@@ -149,3 +149,21 @@ def test_a_particle_with_only_solid_neighbours_goes_to_its_nearest_fluid_node():
     # and with no fluid node in reach the workspace refuses
     with pytest.raises(RuntimeError, match="left the fluid domain"):
         work.update_weights(np.array([[0.2, 4.5, 0.3]]))
+
+
+def test_smoothing_the_exchange_keeps_the_momentum_balance_exact(pipe_case):
+    rng, _, _, work, volume = pipe_case
+    work.deposit(volume * 30)
+    fluid_on_particle = rng.normal(size=(len(volume), 3))
+    force = np.zeros((3,) + work.phi.shape)
+    coupling.spread_reaction_force(work.base, work.weights, fluid_on_particle, work.phi,
+                                   work.periodic, force)
+    peak = np.abs(force).max()
+    coupling.smooth_momentum_exchange(force, work.phi, work.solid, work.periodic, 0.1,
+                                      np.empty_like(force))
+    fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    fluid_momentum = (fluid_fraction[None] * force).reshape(3, -1).sum(axis=1)
+    np.testing.assert_allclose(fluid_momentum, -fluid_on_particle.sum(axis=0),
+                               atol=1e-12 * len(volume))
+    assert np.all(force[:, work.solid] == 0.0)
+    assert np.abs(force).max() < peak       # it does smooth
