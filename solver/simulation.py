@@ -121,21 +121,36 @@ class FluidizedBed:
 
     # ------------------------------------------------------------------ one fluid step
     def step(self):
-        fl, cp, st = self.fluid, self.coupling, self.particles
+        """One fluid step, phase by phase in the order of physics.md 3.6."""
+        for _, phase in self.phases():
+            phase()
+        self.step_index += 1
+
+    def phases(self):
+        """(name, callable) of each phase of a step; benchmarks/coupled.py times them."""
+        return (("deposit", self._deposit), ("mass_source", self._mass_source),
+                ("fields", self._fields), ("interpolate", self._interpolate),
+                ("forces", self._forces), ("back_coupling", self._back_coupling),
+                ("fluid", self.fluid.step), ("dem", self._dem))
+
+    def _deposit(self):
         # (1) phi^n from x^n (the first step reuses the initial deposit)
         if self.step_index > 0:
-            cp.update_weights(st.position)
-            cp.deposit(self.volume)
+            self.coupling.update_weights(self.particles.position)
+            self.coupling.deposit(self.volume)
+
+    def _mass_source(self):
         # (2) f_phi = rho/(1-phi) D phi/Dt (P3.1, corrected sign)
+        fl, cp = self.fluid, self.coupling
         coupling.volume_mass_source(cp.phi, cp.phi_previous, fl.velocity, fl.density, cp.solid,
                                     cp.periodic, fl.mass_source)
-        # (3) fields at the particles, then the fluid forces on them
+
+    def _fields(self):
+        # (3a) nodal curl u and Du/Dt
+        fl, cp = self.fluid, self.coupling
         coupling.vorticity_and_material_acceleration(fl.velocity, cp.velocity_previous, cp.solid,
                                                      cp.periodic, cp.vorticity,
                                                      cp.material_acceleration)
-        coupling.interpolate_vector(fl.velocity, cp.base, cp.weights, cp.periodic, self.u_p)
-        coupling.interpolate_vector(cp.vorticity, cp.base, cp.weights, cp.periodic,
-                                    self.vorticity_p)
         # Du/Dt from one-step differences is dominated by the period-2 (Nyquist) content of the
         # coupled velocity, which it doubles; fed to the beads through the added-mass and
         # stress-gradient terms and back through their drag, that mode was measured to grow
@@ -145,24 +160,37 @@ class FluidizedBed:
         if self.acceleration_filter_steps > 1:
             coupling.relax_in_time(cp.material_acceleration_filtered, cp.material_acceleration,
                                    1.0 / self.acceleration_filter_steps)
-            acceleration = cp.material_acceleration_filtered
         else:
-            acceleration = cp.material_acceleration
-        coupling.interpolate_vector(acceleration, cp.base, cp.weights, cp.periodic,
-                                    self.material_acceleration_p)
+            cp.material_acceleration_filtered[...] = cp.material_acceleration
+
+    def _interpolate(self):
+        # (3b) fluid quantities at the particle centres, same weights as the deposit (P3.5)
+        fl, cp = self.fluid, self.coupling
+        coupling.interpolate_vector(fl.velocity, cp.base, cp.weights, cp.periodic, self.u_p)
+        coupling.interpolate_vector(cp.vorticity, cp.base, cp.weights, cp.periodic,
+                                    self.vorticity_p)
+        coupling.interpolate_vector(cp.material_acceleration_filtered, cp.base, cp.weights,
+                                    cp.periodic, self.material_acceleration_p)
         coupling.interpolate_scalar(cp.phi, cp.base, cp.weights, cp.periodic, self.phi_p)
         if self.params.exclude_self_volume:
             # P3.2 switch: a bead does not hinder itself
             coupling.self_volume_fraction(cp.weights, self.volume, self.self_phi_p)
             np.subtract(self.phi_p, self.self_phi_p, out=self.phi_p)
             np.maximum(self.phi_p, 0.0, out=self.phi_p)
-        out = forces.fluid_particle_forces(st, self.particle_parameters, self.u_p,
-                                           self.vorticity_p, self.material_acceleration_p,
-                                           self.phi_p, out=self.forces_out)
+
+    def _forces(self):
+        # (3c) the fluid forces and torques on the particles (P4, P5)
+        forces.fluid_particle_forces(self.particles, self.particle_parameters, self.u_p,
+                                     self.vorticity_p, self.material_acceleration_p, self.phi_p,
+                                     out=self.forces_out)
+
+    def _back_coupling(self):
         # (4) back-coupling force field on the fluid (inlet plane overridden in the kernel).
         # The exchange force leaves out, by default, the terms proportional to the fluid and
         # bead accelerations (see coupling.exchange_force for why).
+        fl, cp, st = self.fluid, self.coupling, self.particles
         pp = self.particle_parameters
+        out = self.forces_out
         coupling.exchange_force(out.fluid_force_on_particle, self.material_acceleration_p,
                                 st.previous_acceleration, pp.fluid_density * pp.volume,
                                 self.stress_gradient_removed, self.added_mass_removed,
@@ -173,15 +201,15 @@ class FluidizedBed:
         if self.coupling_smoothing > 0.0:
             coupling.smooth_momentum_exchange(fl.force, cp.phi, cp.solid, cp.periodic,
                                               self.coupling_smoothing, cp.force_scratch)
-        # (7, early) keep u^n before the fluid step replaces it: Du/Dt at the next step
+        # (7, early) keep u^n before the fluid step (5) replaces it: Du/Dt at the next step
         cp.velocity_previous[...] = fl.velocity
-        # (5) collide, stream, boundaries
-        fl.step()
+
+    def _dem(self):
         # (6) DEM sub-steps with the fluid forces frozen
-        diag = particles.advance_particles(st, self.particle_parameters, self.walls,
+        out = self.forces_out
+        diag = particles.advance_particles(self.particles, self.particle_parameters, self.walls,
                                            out.particle_force, out.fluid_torque)
         self.last = StepRecord(diag.max_overlap_ratio, out.n_clipped, diag.slot_overflow)
-        self.step_index += 1
 
     # ------------------------------------------------------------------ measures
     def bed_height(self):

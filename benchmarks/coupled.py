@@ -1,0 +1,75 @@
+"""One full coupled step of the paper case (45 000 beads, 28 x 28 x 128), broken down by phase.
+
+Prints the median milliseconds of each phase of physics.md 3.6 over repeated steps after a
+warm-up, the coupling cost per particle, and the wall-clock seconds per simulated second.
+
+Usage: python benchmarks/coupled.py [--json FILE] [--steps 20] [--threads N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numba
+import numpy as np
+
+from solver.config import load_config
+from solver.simulation import FluidizedBed
+
+def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml"):
+    if threads:
+        numba.set_num_threads(threads)
+    params = load_config(config).lattice()
+    bed = FluidizedBed(params)
+    for _ in range(warmup):
+        bed.step()
+    samples = {name: [] for name, _ in bed.phases()}
+    for _ in range(steps):
+        # the body of FluidizedBed.step, each phase on the clock
+        for name, phase in bed.phases():
+            t = time.perf_counter()
+            phase()
+            samples[name].append(time.perf_counter() - t)
+        bed.step_index += 1
+    phase_ms = {k: 1e3 * float(np.median(v)) for k, v in samples.items()}
+    total_ms = sum(phase_ms.values())
+    n = bed.particles.n
+    coupling_ms = sum(ms for k, ms in phase_ms.items() if k not in ("fluid", "dem"))
+    return {
+        "threads": numba.get_num_threads(),
+        "phase_ms": phase_ms,
+        "step_ms": total_ms,
+        "coupling_ns_per_particle": 1e6 * coupling_ms / n,
+        "fluid_mlups": bed.fluid.fluid_node_count / (phase_ms["fluid"] * 1e3),
+        "dem_ns_per_particle_substep": 1e6 * phase_ms["dem"] / (n * params.dem_substeps),
+        "wall_s_per_simulated_s": total_ms * 1e-3 / params.dt,
+        "particles": n,
+        "fluid_nodes": bed.fluid.fluid_node_count,
+        "dem_substeps": params.dem_substeps,
+        "load_average": os.getloadavg(),
+    }
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json")
+    parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--threads", type=int, default=None)
+    args = parser.parse_args(argv)
+    r = measure(args.steps, threads=args.threads)
+    print(f"coupled step of the paper case, {r['threads']} thread(s), median of {args.steps}:")
+    for name, ms in r["phase_ms"].items():
+        print(f"  {name:14s} {ms:8.2f} ms  {100 * ms / r['step_ms']:5.1f} %")
+    print(f"  {'total':14s} {r['step_ms']:8.2f} ms -> {r['wall_s_per_simulated_s']:.0f} s wall "
+          f"per simulated s; coupling {r['coupling_ns_per_particle']:.0f} ns/particle")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(r, fh, indent=1)
+    return r
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,123 @@
+"""The benchmark suite: one command, one table (issue 6).
+
+    python benchmarks/run.py [--json FILE] [--quick]
+
+Measures in the same run: the memory bandwidth (triad), the real fluid step (regularized hybrid,
+Smagorinsky, forcing, boundaries) in MLUPS and as a fraction of the bandwidth roofline in float64
+and float32 (benchmarks/lbm.py), lbmpy's generated D3Q19 kernel on the same box when the
+optional ``bench`` extra is installed, the DEM contact step at 45 000 beads
+(benchmarks/dem.py), one full coupled step of the paper case by phase with the coupling cost per
+particle (benchmarks/coupled.py), the wall-clock seconds per simulated second of the paper case,
+and the projected wall time of the default campaign with `snakemake -j2` (one thread per job,
+two jobs at a time). Every figure is a median of repeats after warm-up. The machines are noisy:
+compare ratios, and rerun the baseline on the same machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+import yaml
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import coupled  # noqa: E402
+import dem  # noqa: E402
+import lbm  # noqa: E402
+
+
+def lbmpy_mlups(shape=(28, 28, 128), repeats=5):
+    """MLUPS of lbmpy's generated D3Q19 SRT stream-collide kernel (None if lbmpy is absent)."""
+    try:
+        from lbmpy import LBMConfig, LBStencil, Method, Stencil, create_lb_function
+    except ImportError:
+        return None, "lbmpy not installed (pip install -e '.[bench]')"
+    try:
+        config = LBMConfig(stencil=LBStencil(Stencil.D3Q19), method=Method.SRT,
+                           relaxation_rate=1.9)
+        kernel = create_lb_function(lbm_config=config)
+        ghost = tuple(s + 2 for s in shape) + (19,)
+        src = np.random.default_rng(0).random(ghost)
+        dst = np.zeros_like(src)
+        kernel(src=src, dst=dst)
+        times = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            for _ in range(20):
+                kernel(src=src, dst=dst)
+                src, dst = dst, src
+            times.append((time.perf_counter() - t) / 20)
+        return float(np.prod(shape) / np.median(times) / 1e6), None
+    except Exception as exc:  # report, never hide: the figure is then null with the reason
+        return None, f"lbmpy kernel failed: {type(exc).__name__}: {exc}"
+
+
+def campaign_hours(wall_s_per_simulated_s, config_path=HERE.parent / "config" / "config.yaml",
+                   parallel_jobs=2):
+    campaign = yaml.safe_load(Path(config_path).read_text())
+    duration = float(campaign["set"]["run.duration"])
+    runs = len(campaign["velocities"])
+    return runs * duration * wall_s_per_simulated_s / parallel_jobs / 3600.0, runs, duration
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    args = parser.parse_args(argv)
+    tmp = Path(tempfile.mkdtemp())
+
+    print("== fluid (benchmarks/lbm.py)")
+    lbm.main(["--json", str(tmp / "lbm.json")] + (["--quick"] if args.quick else []))
+    fluid = json.loads((tmp / "lbm.json").read_text())
+    print("== DEM (benchmarks/dem.py)")
+    dem_figures = dem.main(["--json", str(tmp / "dem.json"), "--repeats",
+                            "3" if args.quick else "7"])
+    print("== coupled step of the paper case (benchmarks/coupled.py), 1 thread (one per job)")
+    one = coupled.main(["--threads", "1", "--steps", "8" if args.quick else "20"])
+    two = None
+    if numba.config.NUMBA_NUM_THREADS >= 2:
+        print("== the same, 2 threads")
+        two = coupled.main(["--threads", "2", "--steps", "8" if args.quick else "20"])
+    print("== lbmpy")
+    ours = next(r["mlups"] for r in fluid["cases"] if r["case"] == "pipe_28x28x128"
+                and r["dtype"] == "float64" and r["threads"] == 1)
+    theirs, why = lbmpy_mlups()
+    ratio = ours / theirs if theirs else None
+    print(f"lbmpy D3Q19 SRT, 28x28x128 (1 thread): "
+          f"{'%.1f MLUPS, ours/lbmpy = %.2f' % (theirs, ratio) if theirs else why}")
+    hours, runs, duration = campaign_hours(one["wall_s_per_simulated_s"])
+    print(f"== projection: {runs} runs x {duration:g} s at {one['wall_s_per_simulated_s']:.0f} "
+          f"s wall per simulated s (1 thread each), 2 at a time: {hours:.1f} h")
+    figures = {
+        "fluid_roofline_fraction_f64": fluid["fluid_roofline_fraction_f64"],
+        "fluid_vs_lbmpy_ratio": ratio,
+        "lbmpy_note": why,
+        "dem_ns_per_particle_substep": dem_figures["dem_ns_per_particle_substep"],
+        "paper_wall_s_per_simulated_s": one["wall_s_per_simulated_s"],
+        "paper_wall_s_per_simulated_s_2_threads": two["wall_s_per_simulated_s"] if two else None,
+        "coupling_ns_per_particle": one["coupling_ns_per_particle"],
+        "coupled_step_phase_ms": one["phase_ms"],
+        "campaign_projected_hours": hours,
+        "bandwidth_GBps": fluid["bandwidth_GBps"],
+        "fluid": fluid,
+        "dem": dem_figures,
+        "load_average_end": os.getloadavg(),
+        "note": "medians after warm-up on a shared 2-core machine: noisy, compare ratios",
+    }
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=1))
+    return figures
+
+
+if __name__ == "__main__":
+    main()
