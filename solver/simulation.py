@@ -282,7 +282,9 @@ class Watchdog:
     interval: int = 50
     warnings: dict = field(default_factory=lambda: {"overlap_above_5_percent": 0,
                                                     "solids_fraction_clipped": 0,
-                                                    "contact_slot_overflow": 0})
+                                                    "contact_slot_overflow": 0,
+                                                    "fluid_mass_drift_above_1_percent": 0})
+    reference_mass: float = float("nan")
 
     def note_step(self, bed: FluidizedBed):
         last = bed.last
@@ -325,6 +327,13 @@ class Watchdog:
             bad = np.unravel_index(k, speed2.shape)
             raise SimulationUnstable(f"Mach number {mach:.3g} above {MACH_LIMIT} at {when}, "
                                      f"{where(bad)}")
+        # fluid mass in the pipe, sum (1 - phi) rho: open ends let it move, but a steady bed
+        # keeps it; a drift means the boundaries or f_phi leak (counted, not fatal)
+        mass = float(((1.0 - bed.coupling.phi) * rho)[fluid].sum())
+        if not self.reference_mass == self.reference_mass:
+            self.reference_mass = mass
+        elif abs(mass / self.reference_mass - 1.0) > 0.01:
+            self.warnings["fluid_mass_drift_above_1_percent"] += 1
         x = bed.particles.position
         if not np.isfinite(x).all() or not np.isfinite(bed.particles.velocity).all():
             bad = int(np.argwhere(~np.isfinite(x).all(axis=1) |
@@ -445,6 +454,7 @@ def _save_checkpoint(path: Path, bed: FluidizedBed, recorder: Recorder, watchdog
     arrays.update({f"rec_{k}": v for k, v in recorder.state().items()})
     arrays["config_json"] = np.array(json.dumps(config_dict, sort_keys=True))
     arrays["warnings_json"] = np.array(json.dumps(watchdog.warnings))
+    arrays["watchdog_reference_mass"] = np.array(watchdog.reference_mass)
     with open(tmp, "wb") as fh:
         np.savez(fh, **arrays)
         fh.flush()
@@ -557,6 +567,7 @@ def run(config, out=None, threads=None, checkpoint_dir=None, restart=False, comm
             bed.load_state_arrays({k[4:]: v for k, v in s.items() if k.startswith("bed_")})
             recorder.load_state({k[4:]: v for k, v in s.items() if k.startswith("rec_")})
             watchdog.warnings.update(json.loads(str(s["warnings_json"])))
+            watchdog.reference_mass = float(s["watchdog_reference_mass"])
             logger.info("resumed from %s at step %d", ckpt, bed.step_index)
 
     snapshot_steps = set(params.snapshot_steps)

@@ -62,7 +62,7 @@ def run_slab(sign, steps, record_from):
             flux += q.mean(axis=(0, 1))
             samples += 1
     phi_slab = float(work.phi.mean(axis=(0, 1)).max())
-    return flux / samples, phi_slab, np.array(fluid_volume)
+    return (flux / samples if samples else None), phi_slab, np.array(fluid_volume)
 
 
 @pytest.fixture(scope="module")
