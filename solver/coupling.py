@@ -32,16 +32,18 @@ def _wrap(index, size, periodic):
 
 
 @njit(cache=True, parallel=True)
-def trilinear_weights(position, solid, periodic, base, weights):
+def trilinear_weights(position, solid, periodic, nodes, weights):
     """Trilinear weights of each particle on its 8 surrounding nodes, renormalised over fluid nodes.
 
     position (N, 3); solid (nx, ny, nz) bool; periodic (3,) bool.
-    Fills base (N, 3) int64 with i0 = floor(x_p) (wrapped on periodic axes) and weights (N, 8) with
+    Fills nodes (N, 8) int64 with the flat (C-order) index of each corner node of the cell
+    around x_p (wrapped on periodic axes), and weights (N, 8) with
     W = prod_d [a_d s_d + (1 - a_d)(1 - s_d)], corner index a = 4 a_x + 2 a_y + a_z (P3.2).
+    Every later kernel is then a plain gather or scatter through these indices.
     A particle whose 8 nodes are all solid (it sits in a staircase notch, or overlaps the
     cylindrical particle wall, which does not coincide with the fluid's staircase, P7.1) is
     given to its nearest fluid node within the 4 x 4 x 4 neighbourhood, stored as a single
-    corner of weight 1 with the base moved there, so deposit and back-coupling stay exact.
+    corner of weight 1, so deposit and back-coupling stay exact.
     Returns the number of particles with no fluid node even there (the caller treats a
     non-zero count as an error: the particle has left the fluid domain).
     """
@@ -55,9 +57,6 @@ def trilinear_weights(position, solid, periodic, base, weights):
         sx = position[p, 0] - i0
         sy = position[p, 1] - j0
         sz = position[p, 2] - k0
-        base[p, 0] = _wrap(i0, nx, periodic[0])
-        base[p, 1] = _wrap(j0, ny, periodic[1])
-        base[p, 2] = _wrap(k0, nz, periodic[2])
         total = 0.0
         for a in range(8):
             ax = (a >> 2) & 1
@@ -69,6 +68,7 @@ def trilinear_weights(position, solid, periodic, base, weights):
             w = ((sx if ax else 1.0 - sx) * (sy if ay else 1.0 - sy) * (sz if az else 1.0 - sz))
             if solid[i, j, k]:
                 w = 0.0
+            nodes[p, a] = (i * ny + j) * nz + k
             weights[p, a] = w
             total += w
         if total > 0.0:
@@ -103,33 +103,22 @@ def trilinear_weights(position, solid, periodic, base, weights):
         if bi < 0:
             orphans += 1
         else:
-            # corner a = 0 of a base placed on the nearest fluid node
-            base[p, 0] = bi
-            base[p, 1] = bj
-            base[p, 2] = bk
+            # all of it on the nearest fluid node, as corner 0
+            nodes[p, 0] = (bi * ny + bj) * nz + bk
             weights[p, 0] = 1.0
     return orphans
 
 
 @njit(cache=True)
-def _corner(base, p, a, shape, periodic):
-    i = _wrap(base[p, 0] + ((a >> 2) & 1), shape[0], periodic[0])
-    j = _wrap(base[p, 1] + ((a >> 1) & 1), shape[1], periodic[1])
-    k = _wrap(base[p, 2] + (a & 1), shape[2], periodic[2])
-    return i, j, k
-
-
-@njit(cache=True)
-def deposit_volume(base, weights, volume, periodic, phi):
+def deposit_volume(nodes, weights, volume, phi):
     """phi_n = sum_p W_np V_p (V_cell = 1, P3.2). Overwrites phi. Serial scatter: 8 N adds, no races."""
-    phi[...] = 0.0
-    shape = phi.shape
-    for p in range(base.shape[0]):
+    flat = phi.reshape(-1)
+    flat[:] = 0.0
+    for p in range(nodes.shape[0]):
         for a in range(8):
             w = weights[p, a]
             if w != 0.0:
-                i, j, k = _corner(base, p, a, shape, periodic)
-                phi[i, j, k] += w * volume[p]
+                flat[nodes[p, a]] += w * volume[p]
 
 
 @njit(cache=True, parallel=True)
@@ -143,83 +132,67 @@ def self_volume_fraction(weights, volume, out):
 
 
 @njit(cache=True, parallel=True)
-def interpolate_scalar(field, base, weights, periodic, out):
+def interpolate_scalar(field, nodes, weights, out):
     """out_p = sum_a W_a field[node_a] (P3.5)."""
-    shape = field.shape
-    for p in prange(base.shape[0]):
+    flat = field.reshape(-1)
+    for p in prange(nodes.shape[0]):
         s = 0.0
         for a in range(8):
-            w = weights[p, a]
-            if w != 0.0:
-                i, j, k = _corner(base, p, a, shape, periodic)
-                s += w * field[i, j, k]
+            s += weights[p, a] * flat[nodes[p, a]]
         out[p] = s
 
 
 @njit(cache=True, parallel=True)
-def interpolate_vector(field, base, weights, periodic, out):
+def interpolate_vector(field, nodes, weights, out):
     """out_p,d = sum_a W_a field[d, node_a] for a (3, nx, ny, nz) field (P3.5)."""
-    shape = field.shape[1:]
-    for p in prange(base.shape[0]):
+    size = field.shape[1] * field.shape[2] * field.shape[3]
+    flat = field.reshape(-1)
+    for p in prange(nodes.shape[0]):
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for a in range(8):
             w = weights[p, a]
-            if w != 0.0:
-                i, j, k = _corner(base, p, a, shape, periodic)
-                s0 += w * field[0, i, j, k]
-                s1 += w * field[1, i, j, k]
-                s2 += w * field[2, i, j, k]
+            n = nodes[p, a]
+            s0 += w * flat[n]
+            s1 += w * flat[size + n]
+            s2 += w * flat[2 * size + n]
         out[p, 0] = s0
         out[p, 1] = s1
         out[p, 2] = s2
 
 
 @njit(cache=True)
-def spread_reaction_force(base, weights, fluid_on_particle, phi, periodic, force):
+def spread_reaction_force(nodes, weights, fluid_on_particle, phi, force):
     """Back-coupling (P3.1, P3.4): F_n = -sum_p W_np F_h,p / (1 - phi_n), added to ``force``.
 
     F_h is the force of the fluid on the particle; its reaction acts on the interstitial fluid, a
     fraction (1 - phi_n) of the node's volume, hence the division. The (clipped) phi used here is
     the same one the caller uses in any momentum check, so sum_n (1 - phi_n) F_n = -sum_p F_h
     exactly. Serial scatter (no write races)."""
-    shape = phi.shape
-    for p in range(base.shape[0]):
+    size = phi.size
+    flat_phi = phi.reshape(-1)
+    flat = force.reshape(-1)
+    for p in range(nodes.shape[0]):
         for a in range(8):
             w = weights[p, a]
             if w != 0.0:
-                i, j, k = _corner(base, p, a, shape, periodic)
-                inv = 1.0 / (1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
-                force[0, i, j, k] -= w * fluid_on_particle[p, 0] * inv
-                force[1, i, j, k] -= w * fluid_on_particle[p, 1] * inv
-                force[2, i, j, k] -= w * fluid_on_particle[p, 2] * inv
+                n = nodes[p, a]
+                scale = w / (1.0 - min(flat_phi[n], MAX_SOLIDS_FRACTION))
+                flat[n] -= scale * fluid_on_particle[p, 0]
+                flat[size + n] -= scale * fluid_on_particle[p, 1]
+                flat[2 * size + n] -= scale * fluid_on_particle[p, 2]
 
 
 @njit(cache=True)
-def _neighbour_value(field, solid, i, j, k, di, dj, dk, periodic, own):
-    """field at (i+di, j+dj, k+dk); ``own`` where that node is solid or outside a closed axis.
-
-    Substituting the node's own value gives the zero-normal-gradient wall condition of P3.3."""
-    nx, ny, nz = solid.shape
-    ii = i + di
-    jj = j + dj
-    kk = k + dk
-    if periodic[0]:
-        ii %= nx
-    elif ii < 0 or ii >= nx:
-        return own
-    if periodic[1]:
-        jj %= ny
-    elif jj < 0 or jj >= ny:
-        return own
-    if periodic[2]:
-        kk %= nz
-    elif kk < 0 or kk >= nz:
-        return own
-    if solid[ii, jj, kk]:
-        return own
-    return field[ii, jj, kk]
+def _step_index(idx, step, size, periodic):
+    """idx + step on one axis: wrapped if periodic, -1 past the end of a closed axis."""
+    n = np.int64(idx) + np.int64(step)
+    if periodic:
+        return n % size
+    if n < 0 or n >= size:
+        return np.int64(-1)
+    return n
 
 
 @njit(cache=True, parallel=True)
@@ -227,90 +200,85 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, ou
     """f_phi = rho/(1 - phi) (dphi/dt + u . grad phi), P3.1 with the corrected sign (section 11.1).
 
     dphi/dt = phi^n - phi^(n-1); grad phi by central differences with zero normal gradient at
-    walls (P3.3). Added as the mass source of the LB step, it makes the fluid diverge away from
-    where solids accumulate, which keeps the mixture volume flux uniform (physics.md test 8)."""
+    walls (P3.3: a solid or missing neighbour takes the node's own value). Added as the mass
+    source of the LB step, it makes the fluid diverge away from where solids accumulate, which
+    keeps the mixture volume flux uniform (physics.md test 8)."""
     nx, ny, nz = phi.shape
     for i in prange(nx):
+        ip = _step_index(i, 1, nx, periodic[0])
+        im = _step_index(i, -1, nx, periodic[0])
         for j in range(ny):
+            jp = _step_index(j, 1, ny, periodic[1])
+            jm = _step_index(j, -1, ny, periodic[1])
             for k in range(nz):
                 if solid[i, j, k]:
                     out[i, j, k] = 0.0
                     continue
+                kp = _step_index(k, 1, nz, periodic[2])
+                km = _step_index(k, -1, nz, periodic[2])
                 c = phi[i, j, k]
-                gx = 0.5 * (_neighbour_value(phi, solid, i, j, k, 1, 0, 0, periodic, c)
-                            - _neighbour_value(phi, solid, i, j, k, -1, 0, 0, periodic, c))
-                gy = 0.5 * (_neighbour_value(phi, solid, i, j, k, 0, 1, 0, periodic, c)
-                            - _neighbour_value(phi, solid, i, j, k, 0, -1, 0, periodic, c))
-                gz = 0.5 * (_neighbour_value(phi, solid, i, j, k, 0, 0, 1, periodic, c)
-                            - _neighbour_value(phi, solid, i, j, k, 0, 0, -1, periodic, c))
-                material = (c - phi_previous[i, j, k] + velocity[0, i, j, k] * gx
-                            + velocity[1, i, j, k] * gy + velocity[2, i, j, k] * gz)
+                xp = phi[ip, j, k] if ip >= 0 and not solid[ip, j, k] else c
+                xm = phi[im, j, k] if im >= 0 and not solid[im, j, k] else c
+                yp = phi[i, jp, k] if jp >= 0 and not solid[i, jp, k] else c
+                ym = phi[i, jm, k] if jm >= 0 and not solid[i, jm, k] else c
+                zp = phi[i, j, kp] if kp >= 0 and not solid[i, j, kp] else c
+                zm = phi[i, j, km] if km >= 0 and not solid[i, j, km] else c
+                material = (c - phi_previous[i, j, k]
+                            + 0.5 * (velocity[0, i, j, k] * (xp - xm)
+                                     + velocity[1, i, j, k] * (yp - ym)
+                                     + velocity[2, i, j, k] * (zp - zm)))
                 out[i, j, k] = density[i, j, k] / (1.0 - min(c, MAX_SOLIDS_FRACTION)) * material
 
 
 @njit(cache=True)
-def _neighbours(idx, size, periodic):
-    """Indices and 1/spacing of the central difference at idx along one axis.
-
-    Periodic axes wrap; at the ends of a closed axis the difference becomes one-sided."""
-    up = idx + 1
-    down = idx - 1
+def _difference_indices(idx, size, periodic):
+    """Up and down neighbours of a central difference and its 1/spacing: one-sided (1) at the
+    ends of a closed axis, central (1/2) elsewhere."""
+    up = _step_index(idx, 1, size, periodic)
+    down = _step_index(idx, -1, size, periodic)
     scale = 0.5
-    if periodic:
-        up = up % size
-        down = down % size
-    else:
-        if up >= size:
-            up = idx
-            scale = 1.0
-        if down < 0:
-            down = idx
-            scale = 1.0
-    return np.int64(up), np.int64(down), np.float64(scale)
-
-
-@njit(cache=True)
-def _gradient(field, d, i, j, k, periodic):
-    """(d/dx, d/dy, d/dz) of component d of a (3, nx, ny, nz) field at node (i, j, k).
-
-    Solid nodes carry u = 0 (no-slip walls, P3.5), so they enter the differences as they are."""
-    _, nx, ny, nz = field.shape
-    iu, idn, sx = _neighbours(i, nx, periodic[0])
-    ju, jdn, sy = _neighbours(j, ny, periodic[1])
-    ku, kdn, sz = _neighbours(k, nz, periodic[2])
-    return (sx * (field[d, iu, j, k] - field[d, idn, j, k]),
-            sy * (field[d, i, ju, k] - field[d, i, jdn, k]),
-            sz * (field[d, i, j, ku] - field[d, i, j, kdn]))
+    if up < 0:
+        up = np.int64(idx)
+        scale = 1.0
+    if down < 0:
+        down = np.int64(idx)
+        scale = 1.0
+    return up, down, scale
 
 
 @njit(cache=True, parallel=True)
 def vorticity_and_material_acceleration(velocity, velocity_previous, solid, periodic,
                                         vorticity, material_acceleration):
-    """Nodal w = curl u and Du/Dt = (u^n - u^(n-1)) + (u^n . grad) u^n by central differences (P3.5)."""
+    """Nodal w = curl u and Du/Dt = (u^n - u^(n-1)) + (u^n . grad) u^n by central differences (P3.5).
+
+    Solid nodes carry u = 0 (no-slip walls), so they enter the differences as they are."""
     nx, ny, nz = solid.shape
     for i in prange(nx):
+        iu, idn, sx = _difference_indices(i, nx, periodic[0])
         for j in range(ny):
+            ju, jdn, sy = _difference_indices(j, ny, periodic[1])
             for k in range(nz):
                 if solid[i, j, k]:
                     for d in range(3):
                         vorticity[d, i, j, k] = 0.0
                         material_acceleration[d, i, j, k] = 0.0
                     continue
-                dudx, dudy, dudz = _gradient(velocity, 0, i, j, k, periodic)
-                dvdx, dvdy, dvdz = _gradient(velocity, 1, i, j, k, periodic)
-                dwdx, dwdy, dwdz = _gradient(velocity, 2, i, j, k, periodic)
-                vorticity[0, i, j, k] = dwdy - dvdz
-                vorticity[1, i, j, k] = dudz - dwdx
-                vorticity[2, i, j, k] = dvdx - dudy
+                ku, kdn, sz = _difference_indices(k, nz, periodic[2])
                 ux = velocity[0, i, j, k]
                 uy = velocity[1, i, j, k]
                 uz = velocity[2, i, j, k]
-                material_acceleration[0, i, j, k] = (ux - velocity_previous[0, i, j, k]
-                                                     + ux * dudx + uy * dudy + uz * dudz)
-                material_acceleration[1, i, j, k] = (uy - velocity_previous[1, i, j, k]
-                                                     + ux * dvdx + uy * dvdy + uz * dvdz)
-                material_acceleration[2, i, j, k] = (uz - velocity_previous[2, i, j, k]
-                                                     + ux * dwdx + uy * dwdy + uz * dwdz)
+                g = np.empty((3, 3))  # g[d, a] = d u_d / d x_a
+                for d in range(3):
+                    g[d, 0] = sx * (velocity[d, iu, j, k] - velocity[d, idn, j, k])
+                    g[d, 1] = sy * (velocity[d, i, ju, k] - velocity[d, i, jdn, k])
+                    g[d, 2] = sz * (velocity[d, i, j, ku] - velocity[d, i, j, kdn])
+                vorticity[0, i, j, k] = g[2, 1] - g[1, 2]
+                vorticity[1, i, j, k] = g[0, 2] - g[2, 0]
+                vorticity[2, i, j, k] = g[1, 0] - g[0, 1]
+                for d in range(3):
+                    material_acceleration[d, i, j, k] = (
+                        velocity[d, i, j, k] - velocity_previous[d, i, j, k]
+                        + ux * g[d, 0] + uy * g[d, 1] + uz * g[d, 2])
 
 
 @njit(cache=True, parallel=True)
@@ -344,31 +312,6 @@ def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration,
                 + added_mass_removed * (a_f - particle_acceleration[p, d]))
 
 
-@njit(cache=True)
-def _face_neighbour(i, j, k, d, shape, periodic):
-    """Index of face neighbour d (0-5: +x, -x, +y, -y, +z, -z); -1 components when outside.
-
-    Indices are cast to int64: a prange index may be unsigned, and unsigned + signed is a
-    float in numba."""
-    i = np.int64(i)
-    j = np.int64(j)
-    k = np.int64(k)
-    step = np.int64(1) if d % 2 == 0 else np.int64(-1)
-    axis = d // 2
-    ii = i + step if axis == 0 else i
-    jj = j + step if axis == 1 else j
-    kk = k + step if axis == 2 else k
-    if periodic[0]:
-        ii %= shape[0]
-    if periodic[1]:
-        jj %= shape[1]
-    if periodic[2]:
-        kk %= shape[2]
-    if ii < 0 or ii >= shape[0] or jj < 0 or jj >= shape[1] or kk < 0 or kk >= shape[2]:
-        return -1, -1, -1
-    return ii, jj, kk
-
-
 @njit(cache=True, parallel=True)
 def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
     """Diffuse the back-coupling momentum over face neighbours, conserving it exactly.
@@ -382,28 +325,47 @@ def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
     diffusion-based smoothing of coupling fields is standard in CFD-DEM (Capecelatro &
     Desjardins 2013, J. Comput. Phys. 238:1; Sun & Xiao 2015, J. Comput. Phys. 301:289)."""
     nc, nx, ny, nz = force.shape
-    shape = (nx, ny, nz)
     for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
+                fluid_fraction = 1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION)
                 for c in range(nc):
-                    scratch[c, i, j, k] = force[c, i, j, k] * (
-                        1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
+                    scratch[c, i, j, k] = force[c, i, j, k] * fluid_fraction
     for i in prange(nx):
+        ip = _step_index(i, 1, nx, periodic[0])
+        im = _step_index(i, -1, nx, periodic[0])
         for j in range(ny):
+            jp = _step_index(j, 1, ny, periodic[1])
+            jm = _step_index(j, -1, ny, periodic[1])
             for k in range(nz):
                 if solid[i, j, k]:
                     continue
-                fluid_fraction = 1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION)
+                kp = _step_index(k, 1, nz, periodic[2])
+                km = _step_index(k, -1, nz, periodic[2])
+                # a missing or solid neighbour exchanges nothing
+                wxp = share if ip >= 0 and not solid[ip, j, k] else 0.0
+                wxm = share if im >= 0 and not solid[im, j, k] else 0.0
+                wyp = share if jp >= 0 and not solid[i, jp, k] else 0.0
+                wym = share if jm >= 0 and not solid[i, jm, k] else 0.0
+                wzp = share if kp >= 0 and not solid[i, j, kp] else 0.0
+                wzm = share if km >= 0 and not solid[i, j, km] else 0.0
+                inv_fraction = 1.0 / (1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
                 for c in range(nc):
                     own = scratch[c, i, j, k]
                     total = own
-                    for d in range(6):
-                        ii, jj, kk = _face_neighbour(i, j, k, d, shape, periodic)
-                        if ii < 0 or solid[ii, jj, kk]:
-                            continue
-                        total += share * (scratch[c, ii, jj, kk] - own)
-                    force[c, i, j, k] = total / fluid_fraction
+                    if wxp != 0.0:
+                        total += wxp * (scratch[c, ip, j, k] - own)
+                    if wxm != 0.0:
+                        total += wxm * (scratch[c, im, j, k] - own)
+                    if wyp != 0.0:
+                        total += wyp * (scratch[c, i, jp, k] - own)
+                    if wym != 0.0:
+                        total += wym * (scratch[c, i, jm, k] - own)
+                    if wzp != 0.0:
+                        total += wzp * (scratch[c, i, j, kp] - own)
+                    if wzm != 0.0:
+                        total += wzm * (scratch[c, i, j, km] - own)
+                    force[c, i, j, k] = total * inv_fraction
 
 
 @njit(cache=True, parallel=True)
@@ -428,7 +390,7 @@ class CouplingWorkspace:
         self.solid = np.ascontiguousarray(solid, dtype=np.bool_)
         self.periodic = np.asarray(periodic, dtype=np.bool_)
         shape = self.solid.shape
-        self.base = np.zeros((n_particles, 3), dtype=np.int64)
+        self.nodes = np.zeros((n_particles, 8), dtype=np.int64)
         self.weights = np.zeros((n_particles, 8), dtype=np.float64)
         self.phi = np.zeros(shape, dtype=np.float64)
         self.phi_previous = np.zeros(shape, dtype=np.float64)
@@ -439,7 +401,7 @@ class CouplingWorkspace:
         self.velocity_previous = np.zeros((3,) + shape, dtype=dtype)
 
     def update_weights(self, position: np.ndarray) -> None:
-        orphans = trilinear_weights(position, self.solid, self.periodic, self.base, self.weights)
+        orphans = trilinear_weights(position, self.solid, self.periodic, self.nodes, self.weights)
         if orphans:
             raise RuntimeError(f"{orphans} particle(s) have no fluid node among their 8 "
                                "neighbours: a particle left the fluid domain")
@@ -447,4 +409,4 @@ class CouplingWorkspace:
     def deposit(self, volume: np.ndarray) -> None:
         """Shift phi^n to phi^(n-1) and deposit the new phi^n (P3.6 step 1)."""
         self.phi_previous, self.phi = self.phi, self.phi_previous
-        deposit_volume(self.base, self.weights, volume, self.periodic, self.phi)
+        deposit_volume(self.nodes, self.weights, volume, self.phi)

@@ -166,12 +166,12 @@ class FluidizedBed:
     def _interpolate(self):
         # (3b) fluid quantities at the particle centres, same weights as the deposit (P3.5)
         fl, cp = self.fluid, self.coupling
-        coupling.interpolate_vector(fl.velocity, cp.base, cp.weights, cp.periodic, self.u_p)
-        coupling.interpolate_vector(cp.vorticity, cp.base, cp.weights, cp.periodic,
+        coupling.interpolate_vector(fl.velocity, cp.nodes, cp.weights, self.u_p)
+        coupling.interpolate_vector(cp.vorticity, cp.nodes, cp.weights,
                                     self.vorticity_p)
-        coupling.interpolate_vector(cp.material_acceleration_filtered, cp.base, cp.weights,
-                                    cp.periodic, self.material_acceleration_p)
-        coupling.interpolate_scalar(cp.phi, cp.base, cp.weights, cp.periodic, self.phi_p)
+        coupling.interpolate_vector(cp.material_acceleration_filtered, cp.nodes, cp.weights,
+                                    self.material_acceleration_p)
+        coupling.interpolate_scalar(cp.phi, cp.nodes, cp.weights, self.phi_p)
         if self.params.exclude_self_volume:
             # P3.2 switch: a bead does not hinder itself
             coupling.self_volume_fraction(cp.weights, self.volume, self.self_phi_p)
@@ -196,8 +196,8 @@ class FluidizedBed:
                                 self.stress_gradient_removed, self.added_mass_removed,
                                 self.reaction_buffer)
         fl.force[...] = 0.0
-        coupling.spread_reaction_force(cp.base, cp.weights, self.reaction_buffer, cp.phi,
-                                       cp.periodic, fl.force)
+        coupling.spread_reaction_force(cp.nodes, cp.weights, self.reaction_buffer, cp.phi,
+                                       fl.force)
         if self.coupling_smoothing > 0.0:
             coupling.smooth_momentum_exchange(fl.force, cp.phi, cp.solid, cp.periodic,
                                               self.coupling_smoothing, cp.force_scratch)

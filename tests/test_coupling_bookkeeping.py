@@ -64,12 +64,12 @@ def test_linear_field_is_interpolated_exactly_in_the_interior():
     x, y, z = np.meshgrid(*[np.arange(s, dtype=float) for s in shape], indexing="ij")
     scalar = 0.3 + 0.7 * x - 1.1 * y + 0.25 * z
     out = np.empty(len(position))
-    coupling.interpolate_scalar(scalar, work.base, work.weights, work.periodic, out)
+    coupling.interpolate_scalar(scalar, work.nodes, work.weights, out)
     expected = 0.3 + 0.7 * position[:, 0] - 1.1 * position[:, 1] + 0.25 * position[:, 2]
     np.testing.assert_allclose(out, expected, atol=1e-12)
     vector = np.stack([scalar, 2 * scalar, -x])
     out3 = np.empty((len(position), 3))
-    coupling.interpolate_vector(vector, work.base, work.weights, work.periodic, out3)
+    coupling.interpolate_vector(vector, work.nodes, work.weights, out3)
     np.testing.assert_allclose(out3, np.column_stack([expected, 2 * expected, -position[:, 0]]),
                                atol=1e-12)
 
@@ -81,8 +81,7 @@ def test_back_coupling_conserves_momentum(pipe_case):
     assert work.phi.max() > coupling.MAX_SOLIDS_FRACTION
     fluid_on_particle = rng.normal(size=(len(volume), 3))
     force = np.zeros((3,) + work.phi.shape)
-    coupling.spread_reaction_force(work.base, work.weights, fluid_on_particle, work.phi,
-                                   work.periodic, force)
+    coupling.spread_reaction_force(work.nodes, work.weights, fluid_on_particle, work.phi, force)
     fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
     fluid_momentum = (fluid_fraction[None] * force).reshape(3, -1).sum(axis=1)
     np.testing.assert_allclose(fluid_momentum, -fluid_on_particle.sum(axis=0), atol=1e-12 * len(volume))
@@ -144,7 +143,7 @@ def test_a_particle_with_only_solid_neighbours_goes_to_its_nearest_fluid_node():
     field = np.zeros((6, 6, 6))
     field[1, 1, 2] = 3.0
     out = np.empty(1)
-    coupling.interpolate_scalar(field, work.base, work.weights, work.periodic, out)
+    coupling.interpolate_scalar(field, work.nodes, work.weights, out)
     assert out[0] == 3.0
     # and with no fluid node in reach the workspace refuses
     with pytest.raises(RuntimeError, match="left the fluid domain"):
@@ -156,8 +155,7 @@ def test_smoothing_the_exchange_keeps_the_momentum_balance_exact(pipe_case):
     work.deposit(volume * 30)
     fluid_on_particle = rng.normal(size=(len(volume), 3))
     force = np.zeros((3,) + work.phi.shape)
-    coupling.spread_reaction_force(work.base, work.weights, fluid_on_particle, work.phi,
-                                   work.periodic, force)
+    coupling.spread_reaction_force(work.nodes, work.weights, fluid_on_particle, work.phi, force)
     peak = np.abs(force).max()
     coupling.smooth_momentum_exchange(force, work.phi, work.solid, work.periodic, 0.1,
                                       np.empty_like(force))
