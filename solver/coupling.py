@@ -196,38 +196,75 @@ def _step_index(idx, step, size, periodic):
 
 
 @njit(cache=True, parallel=True)
-def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, out):
-    """f_phi = rho/(1 - phi) (dphi/dt + u . grad phi), P3.1 with the corrected sign (section 11.1).
+def volume_mass_source(phi, phi_previous, populations, velocities, solid, periodic, inlet_plane,
+                       out):
+    """f_phi = rho/(1 - phi) (dphi/dt + u . grad phi), P3.1 with the corrected sign (section 11.1),
+    discretised so that the LB fluid conserves its volume sum_n (1 - phi_n) m_n exactly.
 
-    dphi/dt = phi^n - phi^(n-1); grad phi by central differences with zero normal gradient at
-    walls (P3.3: a solid or missing neighbour takes the node's own value). Added as the mass
-    source of the LB step, it makes the fluid diverge away from where solids accumulate, which
-    keeps the mixture volume flux uniform (physics.md test 8)."""
+    ``populations`` (Q, nx, ny, nz) are the post-collision populations about to be streamed
+    (``FluidSolver.populations`` before the step), ``velocities`` the lattice's (Q, 3) int set.
+    Each population f_q(x) is a mass m moving along the link x -> x + c_q this step; carried
+    from phi_a into phi_b it needs fluid volume m (phi_b - phi_a), which the source supplies,
+    half at each end, divided by the node's own (1 - phi):
+
+        f_phi(x) = [ m(x) (phi^n - phi^(n-1)) + (1/2) sum_links m (phi_b - phi_a) ] / (1 - phi^n)
+
+    with m(x) = sum_q f_q(x) the node's mass. The first term keeps (1 - phi) m of a node
+    constant when its phi changes in place (the dphi/dt part); the link sum is rho u . grad phi
+    in the continuum limit. Summed over the fluid the link terms cancel the (1 - phi)-weighted
+    streaming exactly, so sum (1 - phi) m does not drift (up to the clipping of phi at 0.62),
+    and the fluid flux above a steady bed equals the flux below it for any phi profile.
+    Central differences of phi with the node's own velocity (the first implementation) do this
+    only to leading order: across the bed's one-cell-sharp bottom front they lost 3.7 % of the
+    superficial velocity (verification/bed_momentum_balance.py).
+
+    Links into solid nodes are bounced back to their own node and carry nothing. ``inlet_plane``
+    k_in >= 0 (the inlet forcing plane, physics.md 7.2; -1 for none): no source on k <= k_in,
+    where the forcing pins the velocity and mass injected there leaked out through the inlet
+    layer (measured: inlet flux 0.947 U); links between k_in and k_in + 1 give their whole
+    exchange to the node above, so the sum is kept.
+    """
     nx, ny, nz = phi.shape
-    for i in prange(nx):
-        ip = _step_index(i, 1, nx, periodic[0])
-        im = _step_index(i, -1, nx, periodic[0])
+    nq = velocities.shape[0]
+    for pi in prange(nx):
+        i = np.int64(pi)  # prange indices are unsigned: mixed with signed ints they turn float
         for j in range(ny):
-            jp = _step_index(j, 1, ny, periodic[1])
-            jm = _step_index(j, -1, ny, periodic[1])
             for k in range(nz):
-                if solid[i, j, k]:
+                if solid[i, j, k] or k <= inlet_plane:
                     out[i, j, k] = 0.0
                     continue
-                kp = _step_index(k, 1, nz, periodic[2])
-                km = _step_index(k, -1, nz, periodic[2])
-                c = phi[i, j, k]
-                xp = phi[ip, j, k] if ip >= 0 and not solid[ip, j, k] else c
-                xm = phi[im, j, k] if im >= 0 and not solid[im, j, k] else c
-                yp = phi[i, jp, k] if jp >= 0 and not solid[i, jp, k] else c
-                ym = phi[i, jm, k] if jm >= 0 and not solid[i, jm, k] else c
-                zp = phi[i, j, kp] if kp >= 0 and not solid[i, j, kp] else c
-                zm = phi[i, j, km] if km >= 0 and not solid[i, j, km] else c
-                material = (c - phi_previous[i, j, k]
-                            + 0.5 * (velocity[0, i, j, k] * (xp - xm)
-                                     + velocity[1, i, j, k] * (yp - ym)
-                                     + velocity[2, i, j, k] * (zp - zm)))
-                out[i, j, k] = density[i, j, k] / (1.0 - min(c, MAX_SOLIDS_FRACTION)) * material
+                own = phi[i, j, k]
+                mass = 0.0
+                exchange = 0.0
+                for q in range(nq):
+                    m_out = populations[q, i, j, k]
+                    mass += m_out
+                    cx = velocities[q, 0]
+                    cy = velocities[q, 1]
+                    cz = velocities[q, 2]
+                    if cx == 0 and cy == 0 and cz == 0:
+                        continue
+                    # outgoing link x -> x + c
+                    di = _step_index(i, cx, nx, periodic[0])
+                    dj = _step_index(j, cy, ny, periodic[1])
+                    dk = _step_index(k, cz, nz, periodic[2])
+                    if di >= 0 and dj >= 0 and dk >= 0 and not solid[di, dj, dk]:
+                        share = 1.0 if dk <= inlet_plane else 0.5
+                        exchange += share * m_out * (phi[di, dj, dk] - own)
+                    # incoming link x - c -> x
+                    si = _step_index(i, -cx, nx, periodic[0])
+                    sj = _step_index(j, -cy, ny, periodic[1])
+                    sk = _step_index(k, -cz, nz, periodic[2])
+                    if si >= 0 and sj >= 0 and sk >= 0 and not solid[si, sj, sk]:
+                        share = 1.0 if sk <= inlet_plane else 0.5
+                        exchange += share * populations[q, si, sj, sk] * (own - phi[si, sj, sk])
+                out[i, j, k] = _inverse_fluid_fraction(own) * (
+                    mass * (own - phi_previous[i, j, k]) + exchange)
+
+
+@njit(cache=True)
+def _inverse_fluid_fraction(phi):
+    return 1.0 / (1.0 - min(phi, MAX_SOLIDS_FRACTION))
 
 
 @njit(cache=True)
@@ -383,12 +420,20 @@ class CouplingWorkspace:
 
     ``update_weights`` must be called after the particles move; the other methods reuse the
     weights. ``periodic`` is a (3,) bool array: z-periodic columns for verification, closed pipe
-    otherwise."""
+    otherwise. ``inlet_plane`` k_in (-1 for none): layers k <= k_in take no particle volume or
+    force (``excluded``, the weights renormalise onto the layers above, like a wall): the inlet
+    forcing overrides any force there and pins the interstitial velocity, so a bead's share
+    there would be lost from the momentum balance and would cut the superficial inflow by
+    (1 - phi) (physics.md 7.2; measured 3 % with phi(k_in) = 0.03 at the screen)."""
 
     def __init__(self, solid: np.ndarray, n_particles: int, periodic=(False, False, False),
-                 dtype=np.float64):
+                 dtype=np.float64, inlet_plane=-1):
         self.solid = np.ascontiguousarray(solid, dtype=np.bool_)
         self.periodic = np.asarray(periodic, dtype=np.bool_)
+        self.inlet_plane = int(inlet_plane)
+        self.excluded = self.solid.copy()
+        if self.inlet_plane >= 0:
+            self.excluded[:, :, :self.inlet_plane + 1] = True
         shape = self.solid.shape
         self.nodes = np.zeros((n_particles, 8), dtype=np.int64)
         self.weights = np.zeros((n_particles, 8), dtype=np.float64)
@@ -401,7 +446,8 @@ class CouplingWorkspace:
         self.velocity_previous = np.zeros((3,) + shape, dtype=dtype)
 
     def update_weights(self, position: np.ndarray) -> None:
-        orphans = trilinear_weights(position, self.solid, self.periodic, self.nodes, self.weights)
+        orphans = trilinear_weights(position, self.excluded, self.periodic, self.nodes,
+                                     self.weights)
         if orphans:
             raise RuntimeError(f"{orphans} particle(s) have no fluid node among their 8 "
                                "neighbours: a particle left the fluid domain")

@@ -152,10 +152,23 @@ class TimeAverager:
         in_bed = (z >= z_floor) & (z <= z_floor + mean_height)
         if not in_bed.any():
             in_bed = z == int(np.ceil(z_floor))
-        # the pressure drop is read between the first layer above the screen and a layer
-        # clearly above the bed top, where no particle force acts (physics.md 9: 351 Pa target)
-        k_low = int(np.ceil(z_floor))
+        # the pressure drop is read between the inlet forcing plane k_in = z_floor - 1/2, just
+        # below the screen, where no particle force acts (the coupling excludes it), and a
+        # layer clearly above the bed top (physics.md 9: 351 Pa target). The first layer above
+        # the screen is not used: it holds the bed's bottom front, where the steep rise of the
+        # interstitial velocity makes its pressure dip well below both neighbours (measured:
+        # -5e-4 lattice against +9e-4 at k_in and +6e-4 one layer up, 1500-bead bed).
+        k_low = int(np.floor(z_floor))
         k_high = int(min(nz - 3, np.ceil(z_floor + 1.25 * mean_height + 3)))
+        # what the wall friction of the clear fluid costs over the same length, from the
+        # pressure gradient above the bed (as experiments subtract the empty column's loss):
+        # in a 10-cell pipe it was 5 % of the bed's weight (verification/bed_momentum_balance.py)
+        above = np.arange(k_high, nz - 2)
+        friction = 0.0
+        if above.size >= 3:
+            slope = np.polyfit(above.astype(float), pressure_axial[above], 1)[0]
+            friction = max(0.0, -float(slope)) * (k_high - k_low)
+        total_drop = float(pressure_axial[k_low] - pressure_axial[k_high])
         with np.errstate(invalid="ignore", divide="ignore"):
             particle_vz = self.particle_vz_sum / self.particle_count
         return {
@@ -167,7 +180,9 @@ class TimeAverager:
             "superficial_velocity_axial": superficial_axial,
             "bed_mean_solids_fraction": float(axial[in_bed].mean()),
             "superficial_velocity_measured": float(superficial_axial[in_bed].mean()),
-            "bed_pressure_drop": float(pressure_axial[k_low] - pressure_axial[k_high]),
+            "bed_pressure_drop": total_drop - friction,
+            "pressure_drop_total": total_drop,
+            "wall_friction_pressure_drop": friction,
             "pressure_drop_layers": (k_low, k_high),
             "mean_bed_height": mean_height,
             "samples": n,

@@ -617,7 +617,11 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     dy = u_out[1, i, j, k0:k0 + n]
                     dz = u_out[2, i, j, k0:k0 + n]
                     for kk in range(n):
-                        dr[kk] = s[R_RHO, kk]
+                        # the density of the step's midpoint: the mass source S enters half
+                        # (as the Guo force does in u). Sum f alone reads S/2 c_s^2 low wherever
+                        # f_phi > 0, measured as a pressure dip of 1.4e-3 lattice (1.6 W/A) on
+                        # the layer holding the bed's bottom front.
+                        dr[kk] = s[R_RHO, kk] + half * s[R_PHI, kk]
                         dn[kk] = s[R_NUT, kk]
                         dx[kk] = s[R_UX, kk]
                         dy[kk] = s[R_UY, kk]
@@ -631,7 +635,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     for kk in range(n):
                         fluid_node = s[R_FLUID, kk] > half
                         k = k0 + kk
-                        rho_out[i, j, k] = s[R_RHO, kk] if fluid_node else zero
+                        rho_out[i, j, k] = s[R_RHO, kk] + half * s[R_PHI, kk] if fluid_node else zero
                         nut_out[i, j, k] = s[R_NUT, kk] if fluid_node else zero
                         u_out[0, i, j, k] = s[R_UX, kk] if fluid_node else zero
                         u_out[1, i, j, k] = s[R_UY, kk] if fluid_node else zero
@@ -773,6 +777,7 @@ class FluidSolver:
 
         q = lat.q
         self._c = np.ascontiguousarray(lat.c.astype(np.int64))
+        self.lattice_velocities = self._c  # (Q, 3) int, the order of ``populations``
         self._cf = np.ascontiguousarray(lat.c.astype(dtype))
         self._w = np.ascontiguousarray(lat.w.astype(dtype))
         self._opp = np.ascontiguousarray(lat.opp.astype(np.int64))

@@ -167,7 +167,14 @@ def build_result_dataset(bed, recorder, watchdog, cfg, command_line=None) -> xr.
         "bed_mean_solids_fraction_std": (phi_bed * se_rel, "1", "standard error of "
                                          "bed_mean_solids_fraction from the time averaging"),
         "bed_pressure_drop": (res["bed_pressure_drop"] * pres, "Pa",
-                              "time-averaged pressure drop across the bed"),
+                              "time-averaged pressure drop across the bed, less the clear "
+                              "fluid's wall friction over the same length"),
+        "pipe_pressure_drop": (res["pressure_drop_total"] * pres, "Pa",
+                               "time-averaged pressure drop from the inlet plane to above the "
+                               "bed, wall friction included"),
+        "wall_friction_pressure_drop": (res["wall_friction_pressure_drop"] * pres, "Pa",
+                                        "clear-fluid wall friction over the same length, from "
+                                        "the pressure gradient above the bed"),
         "bed_buoyant_weight_per_area": (buoyant_weight * pres, "Pa", "buoyant weight of the "
                                         "beads per fluid cross-section area (expected pressure drop)"),
         "mean_bed_height": (res["mean_bed_height"] * dx, "m", "time-averaged bed height"),

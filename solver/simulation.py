@@ -95,7 +95,8 @@ class FluidizedBed:
         self.particles = particles.ParticleState(position)
         n = self.particles.n
         self.volume = np.full(n, self.particle_parameters.volume)
-        self.coupling = coupling.CouplingWorkspace(geometry.solid_mask, n, dtype=p.dtype)
+        self.coupling = coupling.CouplingWorkspace(geometry.solid_mask, n, dtype=p.dtype,
+                                                   inlet_plane=geometry.inlet_plane)
         # per-particle interpolated fields (structure of arrays)
         self.u_p = np.zeros((n, 3))
         self.vorticity_p = np.zeros((n, 3))
@@ -142,8 +143,8 @@ class FluidizedBed:
     def _mass_source(self):
         # (2) f_phi = rho/(1-phi) D phi/Dt (P3.1, corrected sign)
         fl, cp = self.fluid, self.coupling
-        coupling.volume_mass_source(cp.phi, cp.phi_previous, fl.velocity, fl.density, cp.solid,
-                                    cp.periodic, fl.mass_source)
+        coupling.volume_mass_source(cp.phi, cp.phi_previous, fl.populations, fl.lattice_velocities,
+                                    cp.solid, cp.periodic, cp.inlet_plane, fl.mass_source)
 
     def _fields(self):
         # (3a) nodal curl u and Du/Dt
@@ -199,7 +200,7 @@ class FluidizedBed:
         coupling.spread_reaction_force(cp.nodes, cp.weights, self.reaction_buffer, cp.phi,
                                        fl.force)
         if self.coupling_smoothing > 0.0:
-            coupling.smooth_momentum_exchange(fl.force, cp.phi, cp.solid, cp.periodic,
+            coupling.smooth_momentum_exchange(fl.force, cp.phi, cp.excluded, cp.periodic,
                                               self.coupling_smoothing, cp.force_scratch)
         # (7, early) keep u^n before the fluid step (5) replaces it: Du/Dt at the next step
         cp.velocity_previous[...] = fl.velocity

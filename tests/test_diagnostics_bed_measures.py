@@ -35,7 +35,11 @@ def test_radial_binning_covers_the_540_fluid_nodes_once():
                                np.tile(np.arange(7.0), (4, 1)))
 
 
-def test_time_averager_returns_the_bed_pressure_drop_of_a_linear_profile():
+@pytest.mark.parametrize("friction_gradient", [0.0, 2e-5])
+def test_time_averager_returns_the_bed_pressure_drop_of_a_linear_profile(friction_gradient):
+    """The drop is read from the inlet forcing plane (k_in = 1, below the screen at 1.5) to
+    above the bed, less the clear fluid's wall friction over that length (its gradient fitted
+    above the bed): a uniform friction gradient added everywhere must not change it."""
     solid = paper_section()
     nz = 40
     b = diagnostics.RadialBinning.for_section(solid, 13.5, 13.5, 13.11, 5)
@@ -43,6 +47,7 @@ def test_time_averager_returns_the_bed_pressure_drop_of_a_linear_profile():
     z = np.arange(nz)
     # dynamic pressure falling linearly through a bed from the floor (1.5) to 11.5, flat above
     pressure = np.where(z < 11.5, 1e-3 * (11.5 - np.maximum(z, 1.5)), 0.0)
+    pressure = pressure + friction_gradient * (nz - 1 - z)
     cs2 = 1 / 3
     density = 8.0 + np.broadcast_to(pressure / cs2, (28, 28, nz))
     phi = np.broadcast_to(np.where((z >= 1.5) & (z <= 11.5), 0.3, 0.0), (28, 28, nz)).copy()
@@ -52,7 +57,11 @@ def test_time_averager_returns_the_bed_pressure_drop_of_a_linear_profile():
     for _ in range(3):
         avg.add(phi, velocity, density, 8.0, cs2, position, np.zeros((10, 3)), 10.0)
     res = avg.results(z_floor=1.5)
-    assert res["bed_pressure_drop"] == pytest.approx(1e-3 * (11.5 - 2.0), rel=1e-12)
+    assert res["pressure_drop_layers"][0] == 1
+    assert res["bed_pressure_drop"] == pytest.approx(1e-3 * (11.5 - 1.5), rel=1e-9)
+    k_low, k_high = res["pressure_drop_layers"]
+    assert res["wall_friction_pressure_drop"] == pytest.approx(
+        friction_gradient * (k_high - k_low), rel=1e-9, abs=1e-15)
     assert res["bed_mean_solids_fraction"] == pytest.approx(0.3, rel=1e-12)
     assert res["superficial_velocity_measured"] == pytest.approx(0.7 * 0.01, rel=1e-12)
 

@@ -26,7 +26,9 @@ REQUIRED = {
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "bed.nc"
-    ds = run(tiny_bed_config(), out=out, command_line=["pytest"])
+    # one thread, as the CLI rerun below: bit-identity is promised for a fixed thread count
+    # (summation order in the parallel kernels depends on it)
+    ds = run(tiny_bed_config(), out=out, threads=1, command_line=["pytest"])
     return ds, out
 
 

@@ -1,59 +1,68 @@
-"""Momentum balance of a small fluidized bed (issue 4): once the bed is steady, the pressure drop
-across it should equal its buoyant weight per fluid cross-section area within 3 %.
+"""Momentum and volume balance of a small fluidized bed (issues 4, 18; physics.md 9, 10).
 
-Runs a 1500-bead bed in a 4 cm pipe at 15.25 cm/s for 5000 steps and prints, averaged over the
-last 2000: the fluid force the beads feel (sum F_h,z) against their buoyant weight, the fluid
-force received per layer, and the section-averaged pressure per layer. Exits 1 when the balance
-misses 3 %. This is a verification script, not a test: at the time of writing it fails (see
-docs/coupling.md), and it is kept to measure the fix.
+Runs a 1500-bead bed in a 4 cm pipe at 15.25 cm/s through the product path (``solver.run``)
+and prints, from its result file: the pressure drop across the bed against the beads'
+buoyant weight per area (physics.md 9: equal within 3 % once steady), the wall friction that
+was subtracted, and the superficial velocity the inlet delivers above the bed and inside it.
 
-    python verification/bed_momentum_balance.py
+    python verification/bed_momentum_balance.py [--steps-scale 1.0]
+
+``tests/test_coupling_bed_momentum_balance.py`` asserts the same figures on the same case.
 """
 
+import argparse
 import logging
 import sys
 
 import numpy as np
 
-from solver.config import load_config
-from solver.simulation import FluidizedBed
+from solver.simulation import run
 
 
-def main(steps=5000, average_from=3000):
-    logging.getLogger("solver.particles").setLevel(logging.ERROR)
-    cfg = load_config({"particles": {"count": 1500}, "pipe": {"diameter": 0.04, "height": 0.12},
-                       "run": {"duration": 1.2, "averaging_start": 0.6},
-                       "inlet": {"ramp_time": 0.1}})
-    p = cfg.lattice()
-    bed = FluidizedBed(p)
-    section = ~bed.geometry.solid_mask[:, :, 0]
-    layer_force = np.zeros(p.nz)
-    pressure = np.zeros(p.nz)
-    bead_support = 0.0
-    samples = 0
-    for step in range(steps):
-        bed.step()
-        if step >= average_from:
-            fluid_fraction = 1 - np.minimum(bed.coupling.phi, 0.62)
-            layer_force += (bed.fluid.force[2] * fluid_fraction)[section].sum(axis=0)
-            pressure += p.cs2 * (bed.fluid.density[section].mean(axis=0) - p.rho_f)
-            bead_support += bed.reaction_buffer[:, 2].sum()
-            samples += 1
-    layer_force /= samples
-    pressure /= samples
-    bead_support /= samples
-    weight = bed.particles.n * bed.particle_parameters.volume * (p.rho_p - p.rho_f) * p.g
-    area = p.fluid_node_count
-    expected = weight / area
-    drop = pressure[2] - pressure[-3]
-    np.set_printoptions(precision=6, suppress=True, linewidth=150)
-    print(f"fluid force on the beads / buoyant weight: {bead_support / weight:.4f}")
-    print(f"fluid force received / buoyant weight:     {-layer_force.sum() / weight:.4f}")
-    print(f"pressure drop layer 2 -> top: {drop:.3e}, expected W/A = {expected:.3e} "
-          f"(ratio {drop / expected:.3f})")
-    print("pressure per layer:", pressure)
-    print("fluid force per layer / A:", layer_force / area)
-    return 0 if abs(drop / expected - 1) < 0.03 else 1
+def momentum_balance_config(scale=1.0):
+    """1500 beads, 4 cm pipe (10.3 cells), 12 cm tall, 15.25 cm/s; averages over the second
+    half of ``1.05 * scale`` s."""
+    duration = 1.05 * scale
+    return {"particles": {"count": 1500}, "pipe": {"diameter": 0.04, "height": 0.12},
+            "inlet": {"superficial_velocity": 0.1525, "ramp_time": 0.1},
+            "run": {"duration": duration, "averaging_start": round(duration * 3 / 7, 6),
+                    "sample_interval": 0.0075, "snapshot_times": [], "seed": 7, "threads": 1}}
+
+
+def balance_figures(ds):
+    """The figures the balance is judged by, from a result Dataset."""
+    u = float(ds.superficial_velocity)
+    z = ds.z.values
+    top = float(ds.mean_bed_height)
+    above = (z > 1.5 * top + 0.01) & (z < z[-3])
+    axial = ds.superficial_velocity_axial.values
+    return {
+        "pressure_drop_over_weight": float(ds.bed_pressure_drop / ds.bed_buoyant_weight_per_area),
+        "pipe_drop_over_weight": float(ds.pipe_pressure_drop / ds.bed_buoyant_weight_per_area),
+        "friction_over_weight": float(ds.wall_friction_pressure_drop
+                                      / ds.bed_buoyant_weight_per_area),
+        "flux_above_bed_over_U": float(axial[above].mean() / u),
+        "flux_in_bed_over_U": float(ds.superficial_velocity_measured / u),
+        "mean_bed_height_m": top,
+        "bed_mean_solids_fraction": float(ds.bed_mean_solids_fraction),
+        "max_mach_number": float(ds.max_mach_number.max()),
+        "max_overlap_ratio": float(ds.max_overlap_ratio.max()),
+        "eddy_ratio_max": float(np.nanmax(ds.eddy_viscosity_ratio_axial.values)),
+    }
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps-scale", type=float, default=1.0)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+    ds = run(momentum_balance_config(args.steps_scale))
+    figures = balance_figures(ds)
+    for name, value in figures.items():
+        print(f"{name:28s} {value:.4f}")
+    ok = abs(figures["pressure_drop_over_weight"] - 1) < 0.03
+    print("pressure drop within 3 % of the buoyant weight per area:", "yes" if ok else "NO")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -1,0 +1,57 @@
+"""A small fluidized bed through the product path (physics.md 9, tests 18): its momentum and
+volume balances and its health.
+
+1500 beads in a 4 cm pipe at 15.25 cm/s for 1.05 s (7000 steps), averaged over the last 0.6 s
+(verification/bed_momentum_balance.py prints the same figures). Measured on 2026-12-16:
+pressure drop 0.985 of the buoyant weight per area (after 0.060 of clear-fluid wall friction),
+flux above the bed 1.0006 U, inside it 0.990 U, Ma 0.021, nu_t/nu <= 6, overlaps
+5-11 % of r_p.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "verification"))
+from bed_momentum_balance import balance_figures, momentum_balance_config  # noqa: E402
+
+from solver.simulation import run  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def bed():
+    ds = run(momentum_balance_config())
+    return ds, balance_figures(ds)
+
+
+def test_pressure_drop_carries_the_buoyant_weight(bed):
+    # physics.md 9: the pressure drop across the bed equals its buoyant weight per area, 3 %
+    _, f = bed
+    assert f["pressure_drop_over_weight"] == pytest.approx(1.0, abs=0.03), f
+
+
+def test_inlet_delivers_the_superficial_velocity_through_the_bed(bed):
+    # the fluid volume is conserved: what enters below the bed leaves above it (0.5 %), and
+    # the node-level superficial velocity inside the bed is U to 2 % (its one-cell-sharp
+    # bottom front reads low on a node basis)
+    _, f = bed
+    assert f["flux_above_bed_over_U"] == pytest.approx(1.0, abs=0.005), f
+    assert f["flux_in_bed_over_U"] == pytest.approx(1.0, abs=0.02), f
+
+
+def test_bed_is_fluidized_and_healthy(bed):
+    # physics.md test 18 (smoke): no NaN, Ma < 0.1, rho within 8 (1 +- 2 %) (the watchdog
+    # stops the run otherwise), nu_t/nu within 0-30; the bed has expanded from its packing.
+    # Overlaps: test 18 asks delta/r_p < 5 %, which the paper's spring (16.7 N/m, t_c = 1.8 ms)
+    # cannot give: a head-on impact at v overlaps v t_c / (pi r_p) = 5.6 % at v = 10 cm/s, and
+    # a wall impact 1.4 times more; measured 5-11 % throughout the fluidized phase. Held here
+    # to the 15 % that impacts at the bed's velocities (<= 20 cm/s) allow.
+    ds, f = bed
+    assert f["max_mach_number"] < 0.1
+    window = ds.time >= float(ds.time.max()) * 3 / 7
+    assert float(ds.max_overlap_ratio.where(window).max()) < 0.15
+    assert 0 <= f["eddy_ratio_max"] < 30
+    assert 0.05 < f["bed_mean_solids_fraction"] < 0.4
+    assert np.all(np.isfinite(ds.pressure_axial.values))
