@@ -195,37 +195,43 @@ def _step_index(idx, step, size, periodic):
     return n
 
 
+@njit(cache=True)
+def _face_mass_flux(density, velocity, axis, ni, nj, nk, rho_u_own):
+    """rho u along ``axis`` on the face between a node and its neighbour: the mean of the two
+    nodes' rho u (to leading order the mass the LB streams across the face)."""
+    return 0.5 * (rho_u_own + density[ni, nj, nk] * velocity[axis, ni, nj, nk])
+
+
 @njit(cache=True, parallel=True)
-def volume_mass_source(phi, phi_previous, populations, velocities, solid, periodic, inlet_plane,
-                       out):
+def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, inlet_plane, out):
     """f_phi = rho/(1 - phi) (dphi/dt + u . grad phi), P3.1 with the corrected sign (section 11.1),
-    discretised so that the LB fluid conserves its volume sum_n (1 - phi_n) m_n exactly.
+    discretised so that the fluid's volume sum_n (1 - phi_n) rho_n is conserved by the discrete
+    fluxes, not only in the continuum limit.
 
-    ``populations`` (Q, nx, ny, nz) are the post-collision populations about to be streamed
-    (``FluidSolver.populations`` before the step), ``velocities`` the lattice's (Q, 3) int set.
-    Each population f_q(x) is a mass m moving along the link x -> x + c_q this step; carried
-    from phi_a into phi_b it needs fluid volume m (phi_b - phi_a), which the source supplies,
-    half at each end, divided by the node's own (1 - phi):
+    * time part m (phi^n - phi^(n-1)) / (1 - phi^n), m the node's mass before this step (the
+      reported mid-step density less half the previous source): exactly what keeps
+      (1 - phi) m of a node constant when its phi changes in place;
+    * advective part: every face between two fluid nodes carries the mass flux J = mean of the
+      two nodes' rho u; moving it from phi_a into phi_b needs fluid volume J (phi_b - phi_a),
+      made half at each node and divided by that node's (1 - phi). Summed over the fluid this
+      cancels the (1 - phi)-weighted divergence of J exactly, and in a steady 1-D bed it makes
+      J (1 - phi)_face the same on every face, so the flux above a bed equals the flux below.
 
-        f_phi(x) = [ m(x) (phi^n - phi^(n-1)) + (1/2) sum_links m (phi_b - phi_a) ] / (1 - phi^n)
+    Measured (issue 4): the central difference of phi at the node with its own velocity (the
+    first implementation) lost 3.7 % of the superficial velocity across the bed's one-cell-sharp
+    bottom front (verification/bed_momentum_balance.py); this form gives +1.7 %, and keeps
+    the slab of physics.md test 8 to a fluid-volume drift of 7e-5 in 1e4 steps. Two forms
+    with smaller bed errors were rejected: the exact one, from the streamed populations
+    themselves (volume conserved to 1e-13), blew up in the paper's settling bed at step 650,
+    its source feeding on the populations' grid-scale noise; a log-difference form
+    (rho u . grad ln chi, -0.7 %) drifts 1.8e-4 in test 8.
 
-    with m(x) = sum_q f_q(x) the node's mass. The first term keeps (1 - phi) m of a node
-    constant when its phi changes in place (the dphi/dt part); the link sum is rho u . grad phi
-    in the continuum limit. Summed over the fluid the link terms cancel the (1 - phi)-weighted
-    streaming exactly, so sum (1 - phi) m does not drift (up to the clipping of phi at 0.62),
-    and the fluid flux above a steady bed equals the flux below it for any phi profile.
-    Central differences of phi with the node's own velocity (the first implementation) do this
-    only to leading order: across the bed's one-cell-sharp bottom front they lost 3.7 % of the
-    superficial velocity (verification/bed_momentum_balance.py).
-
-    Links into solid nodes are bounced back to their own node and carry nothing. ``inlet_plane``
-    k_in >= 0 (the inlet forcing plane, physics.md 7.2; -1 for none): no source on k <= k_in,
-    where the forcing pins the velocity and mass injected there leaked out through the inlet
-    layer (measured: inlet flux 0.947 U); links between k_in and k_in + 1 give their whole
-    exchange to the node above, so the sum is kept.
+    Walls carry no face flux. ``inlet_plane`` k_in >= 0 (the inlet forcing plane, physics.md
+    7.2; -1 for none): no source on k <= k_in, where the forcing pins the velocity and mass
+    injected there leaked out through the inlet layer (measured: inlet flux 0.947 U); the face
+    k_in + 1/2 gives its whole exchange to the node above, so the sum is kept.
     """
     nx, ny, nz = phi.shape
-    nq = velocities.shape[0]
     for pi in prange(nx):
         i = np.int64(pi)  # prange indices are unsigned: mixed with signed ints they turn float
         for j in range(ny):
@@ -234,30 +240,36 @@ def volume_mass_source(phi, phi_previous, populations, velocities, solid, period
                     out[i, j, k] = 0.0
                     continue
                 own = phi[i, j, k]
-                mass = 0.0
                 exchange = 0.0
-                for q in range(nq):
-                    m_out = populations[q, i, j, k]
-                    mass += m_out
-                    cx = velocities[q, 0]
-                    cy = velocities[q, 1]
-                    cz = velocities[q, 2]
-                    if cx == 0 and cy == 0 and cz == 0:
-                        continue
-                    # outgoing link x -> x + c
-                    di = _step_index(i, cx, nx, periodic[0])
-                    dj = _step_index(j, cy, ny, periodic[1])
-                    dk = _step_index(k, cz, nz, periodic[2])
-                    if di >= 0 and dj >= 0 and dk >= 0 and not solid[di, dj, dk]:
-                        share = 1.0 if dk <= inlet_plane else 0.5
-                        exchange += share * m_out * (phi[di, dj, dk] - own)
-                    # incoming link x - c -> x
-                    si = _step_index(i, -cx, nx, periodic[0])
-                    sj = _step_index(j, -cy, ny, periodic[1])
-                    sk = _step_index(k, -cz, nz, periodic[2])
-                    if si >= 0 and sj >= 0 and sk >= 0 and not solid[si, sj, sk]:
-                        share = 1.0 if sk <= inlet_plane else 0.5
-                        exchange += share * populations[q, si, sj, sk] * (own - phi[si, sj, sk])
+                for axis in range(3):
+                    rho_u = density[i, j, k] * velocity[axis, i, j, k]
+                    for step in (-1, 1):
+                        ni = i
+                        nj = np.int64(j)
+                        nk = np.int64(k)
+                        if axis == 0:
+                            ni = _step_index(i, step, nx, periodic[0])
+                            if ni < 0:
+                                continue
+                        elif axis == 1:
+                            nj = _step_index(j, step, ny, periodic[1])
+                            if nj < 0:
+                                continue
+                        else:
+                            nk = _step_index(k, step, nz, periodic[2])
+                            if nk < 0:
+                                continue
+                        if solid[ni, nj, nk]:
+                            continue
+                        share = 0.5
+                        if axis == 2 and step == -1 and k == inlet_plane + 1:
+                            share = 1.0  # the forcing plane's half comes here
+                        flux = _face_mass_flux(density, velocity, axis, ni, nj, nk, rho_u)
+                        # (phi downstream - phi upstream) along +axis across this face
+                        jump = (phi[ni, nj, nk] - own) if step == 1 else (own - phi[ni, nj, nk])
+                        exchange += share * flux * jump
+                # out still holds the previous step's source
+                mass = density[i, j, k] - 0.5 * out[i, j, k]
                 out[i, j, k] = _inverse_fluid_fraction(own) * (
                     mass * (own - phi_previous[i, j, k]) + exchange)
 
@@ -444,6 +456,7 @@ class CouplingWorkspace:
         self.material_acceleration_filtered = np.zeros((3,) + shape, dtype=dtype)
         self.force_scratch = np.zeros((3,) + shape, dtype=dtype)
         self.velocity_previous = np.zeros((3,) + shape, dtype=dtype)
+        self.velocity_centred = np.zeros((3,) + shape, dtype=dtype)
 
     def update_weights(self, position: np.ndarray) -> None:
         orphans = trilinear_weights(position, self.excluded, self.periodic, self.nodes,

@@ -684,9 +684,9 @@ class FluidSolver:
         below PARALLEL_MIN_FLUID_NODES fluid nodes.
 
     Attributes follow docs/architecture.md: ``force`` (3, nx, ny, nz) and ``mass_source``
-    (nx, ny, nz) are written by the user and used at the next ``step``; ``density``,
-    ``velocity`` (Guo velocity, 0 on solids) and ``eddy_viscosity`` are those of the last
-    collision (0 on solids). ``velocity`` alternates between two buffers: copy it to keep it
+    (nx, ny, nz) are written by the user and used at the next ``step``; ``density`` (the
+    mid-step density sum f + mass_source / 2), ``velocity`` (Guo velocity, 0 on solids) and
+    ``eddy_viscosity`` are those of the last collision (0 on solids). ``velocity`` alternates between two buffers: copy it to keep it
     beyond the next step.
     """
 
@@ -777,7 +777,6 @@ class FluidSolver:
 
         q = lat.q
         self._c = np.ascontiguousarray(lat.c.astype(np.int64))
-        self.lattice_velocities = self._c  # (Q, 3) int, the order of ``populations``
         self._cf = np.ascontiguousarray(lat.c.astype(dtype))
         self._w = np.ascontiguousarray(lat.w.astype(dtype))
         self._opp = np.ascontiguousarray(lat.opp.astype(np.int64))

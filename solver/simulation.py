@@ -119,6 +119,7 @@ class FluidizedBed:
         self.coupling.update_weights(self.particles.position)
         self.coupling.deposit(self.volume)
         self.coupling.phi_previous[...] = self.coupling.phi
+        self.coupling.velocity_previous[...] = self.fluid.velocity
 
     # ------------------------------------------------------------------ one fluid step
     def step(self):
@@ -143,8 +144,8 @@ class FluidizedBed:
     def _mass_source(self):
         # (2) f_phi = rho/(1-phi) D phi/Dt (P3.1, corrected sign)
         fl, cp = self.fluid, self.coupling
-        coupling.volume_mass_source(cp.phi, cp.phi_previous, fl.populations, fl.lattice_velocities,
-                                    cp.solid, cp.periodic, cp.inlet_plane, fl.mass_source)
+        coupling.volume_mass_source(cp.phi, cp.phi_previous, fl.velocity, fl.density, cp.solid,
+                                    cp.periodic, cp.inlet_plane, fl.mass_source)
 
     def _fields(self):
         # (3a) nodal curl u and Du/Dt
@@ -167,7 +168,17 @@ class FluidizedBed:
     def _interpolate(self):
         # (3b) fluid quantities at the particle centres, same weights as the deposit (P3.5)
         fl, cp = self.fluid, self.coupling
-        coupling.interpolate_vector(fl.velocity, cp.nodes, cp.weights, self.u_p)
+        # the beads see the mean of the last two fluid velocities. At the staircase wall of the
+        # paper's bed (phi ~ 0.6 at a node) the LB velocity carried a period-2 oscillation in
+        # time (sign flipping every step, an LB mode that tau_eff -> 1/2 barely damps); a drag
+        # evaluated from one step's velocity and applied at the next then pushed the fluid
+        # along its new velocity and pumped the mode by ~2 % per step (Mach 0.175 at step
+        # 4200, docs/coupling.md). The two-step mean removes that mode from the coupling and
+        # lags the physical velocity by half a step (75 us, against a bead response time of
+        # ~55 ms).
+        np.add(fl.velocity, cp.velocity_previous, out=cp.velocity_centred)
+        cp.velocity_centred *= 0.5
+        coupling.interpolate_vector(cp.velocity_centred, cp.nodes, cp.weights, self.u_p)
         coupling.interpolate_vector(cp.vorticity, cp.nodes, cp.weights,
                                     self.vorticity_p)
         coupling.interpolate_vector(cp.material_acceleration_filtered, cp.nodes, cp.weights,
@@ -238,6 +249,8 @@ class FluidizedBed:
             "fluid_f": fl._f[fl._current], "fluid_u": fl._u[fl._current],
             "fluid_u_other": fl._u[1 - fl._current], "fluid_density": fl.density,
             "fluid_eddy_viscosity": fl.eddy_viscosity,
+            # the last mass source: the next one reads it (the node's mass before the step)
+            "fluid_mass_source": fl.mass_source,
             # every attribute of the particle state, scratch and neighbour list included: the
             # summation order of contact forces follows the list, so bit-identical restarts
             # need it as it was
@@ -257,6 +270,7 @@ class FluidizedBed:
         fl._u[1 - fl._current][...] = s["fluid_u_other"]
         fl.density[...] = s["fluid_density"]
         fl.eddy_viscosity[...] = s["fluid_eddy_viscosity"]
+        fl.mass_source[...] = s["fluid_mass_source"]
         for key, value in s.items():
             if key.startswith("particle_"):
                 name = key[len("particle_"):]

@@ -5,10 +5,9 @@ column, with no coupling forces: only the mass source f_phi = rho/(1-phi) D phi/
 corrected from the paper's eq. 4) tells the fluid that solids move. The mixture volume flux
 q(z) = <(1 - phi) u_z + phi V>_xy must then be uniform in z (to 5 % of phi V); without f_phi, or
 with the paper's sign, q jumps by about phi V at the slab edges. The fluid volume
-sum (1 - phi) rho must not drift (physics.md: relative 1e-4 over 1e4 steps). The link form of
-coupling.volume_mass_source conserves sum (1 - phi) m of the post-collision mass m exactly, so
-the test holds it to round-off (measured 5.5e-13), and the mid-step density the solver reports
-to 1e-6 (measured 4.8e-8).
+sum (1 - phi) rho must not drift (relative 1e-4 over 1e4 steps; measured 6.7e-5 with the
+face-flux form of coupling.volume_mass_source, 1.3e-5 with the earlier central difference of
+phi, which lost 3.7 % of the flux through a fluidized bed).
 """
 
 import numpy as np
@@ -55,19 +54,17 @@ def run_slab(sign, steps, record_from):
             position[:, 2] = (position[:, 2] + V) % SHAPE[2]
             work.update_weights(position)
             work.deposit(volume)
-        coupling.volume_mass_source(work.phi, work.phi_previous, fluid.populations,
-                                    fluid.lattice_velocities, work.solid, work.periodic, -1,
-                                    fluid.mass_source)
+        coupling.volume_mass_source(work.phi, work.phi_previous, fluid.velocity, fluid.density,
+                                    work.solid, work.periodic, -1, fluid.mass_source)
         fluid.mass_source *= sign
         fluid.step()
-        fluid_volume.append((float(((1 - work.phi) * fluid.populations.sum(axis=0)).sum()),
-                             float(((1 - work.phi) * fluid.density).sum())))
+        fluid_volume.append(float(((1 - work.phi) * fluid.density).sum()))
         if n >= record_from:
             q = (1 - work.phi) * fluid.velocity[2] + work.phi * V
             flux += q.mean(axis=(0, 1))
             samples += 1
     phi_slab = float(work.phi.mean(axis=(0, 1)).max())
-    return (flux / samples if samples else None), phi_slab, np.array(fluid_volume).T
+    return (flux / samples if samples else None), phi_slab, np.array(fluid_volume)
 
 
 @pytest.fixture(scope="module")
@@ -89,8 +86,6 @@ def test_flux_jumps_without_the_source_or_with_the_papers_sign(sign):
 
 
 def test_fluid_volume_does_not_drift():
-    _, _, (post_collision, mid_step) = run_slab(+1.0, 10_000, 10_000)
-    drift = abs(post_collision[-1] - post_collision[0]) / post_collision[0]
-    assert drift < 1e-10, drift
-    drift = abs(mid_step[-1] - mid_step[0]) / mid_step[0]
-    assert drift < 1e-6, drift
+    _, _, fluid_volume = run_slab(+1.0, 10_000, 10_000)
+    drift = abs(fluid_volume[-1] - fluid_volume[0]) / fluid_volume[0]
+    assert drift < 1e-4, drift

@@ -72,7 +72,8 @@ def test_fused_step_equals_reference_formulas(lattice, collision):
     sigma = 0.99 if collision == "hybrid" else 1.0
     fstar, rho, u, nut = reference_step(lat, f_post, u_prev, force, phi, tau0, 0.1, sigma, collision == "bgk")
     assert np.abs(fluid.populations - fstar).max() < 1e-12 * np.abs(fstar).max()
-    assert np.abs(fluid.density - rho).max() < 1e-12 * 8
+    # the reported density is the step's midpoint: sum f plus half the mass source
+    assert np.abs(fluid.density - (rho + phi / 2)).max() < 1e-12 * 8
     assert np.abs(fluid.velocity - u).max() < 1e-12
     assert np.abs(fluid.eddy_viscosity - nut).max() < 1e-12 * max(nut.max(), 1e-8)
     assert nut.max() > 10 * viscosity or collision == "bgk"  # the LES term is exercised
