@@ -79,12 +79,14 @@ def test_report_builds(quick_campaign):
     assert (workdir / "report.html").stat().st_size > 10_000
 
 
+# long enough (20 000 steps, ~25 s at the 850 steps/s this 52-node pipe runs at) that the
+# interrupt lands mid-run: 0.45 s (3000 steps) finished 3.5 s after its first progress line
 RESUME_CAMPAIGN = """\
 velocities: [9.45, 15.25, 18.14]
 set:
-  run.duration: 0.45
-  run.averaging_start: 0.3
-  run.snapshot_times: [0.45]
+  run.duration: 3.0
+  run.averaging_start: 2.0
+  run.snapshot_times: [3.0]
 """
 
 
@@ -111,7 +113,7 @@ def test_killed_run_resumes_from_its_checkpoint(tmp_path):
             break
         time.sleep(1)
     assert proc.poll() is None, "the run ended before it could be interrupted:\n" + proc.stdout.read()
-    time.sleep(3)  # a few seconds of stepping past the first progress line
+    time.sleep(2)  # a few seconds of stepping past the first progress line
     os.killpg(proc.pid, signal.SIGINT)
     proc.communicate(timeout=120)
     assert not (workdir / target).exists()
