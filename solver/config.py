@@ -264,9 +264,11 @@ SCHEMA: dict[str, Any] = {
         ),
         "dem_substeps": Key(
             "int",
-            10,
+            4,
             "-",
-            "DEM sub-steps per fluid step (physics.md 6); a contact must span >= 10 sub-steps",
+            "DEM sub-steps per fluid step (physics.md 6); a contact must span >= 10 sub-steps. "
+            "4 is the cheapest that keeps e = 0.970 +- 0.001 (47 sub-steps per contact) and the "
+            "bed within 0.4 % of 10 (README, convergence study)",
             low=1,
         ),
         "drag_form": Key(
