@@ -270,7 +270,12 @@ class FluidizedBed:
         fl._u[1 - fl._current][...] = s["fluid_u_other"]
         fl.density[...] = s["fluid_density"]
         fl.eddy_viscosity[...] = s["fluid_eddy_viscosity"]
-        fl.mass_source[...] = s["fluid_mass_source"]
+        if "fluid_mass_source" in s:
+            fl.mass_source[...] = s["fluid_mass_source"]
+        else:  # a checkpoint written before 2026-12-16: resumes, not bit-identically
+            logger.warning("checkpoint has no fluid mass source (older format): resuming with "
+                           "zero, so the run is not bit-identical to an uninterrupted one")
+            fl.mass_source[...] = 0.0
         for key, value in s.items():
             if key.startswith("particle_"):
                 name = key[len("particle_"):]
