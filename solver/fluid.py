@@ -61,7 +61,14 @@ NPARAMS = 19
 CLOSURE_EXTRAPOLATION = 0
 CLOSURE_ZERO_GRADIENT = 1
 
-_FASTMATH = {"nsz", "arcp", "contract", "reassoc"}  # no nnan/ninf: NaN must stay visible
+# No fast-math at all. With LLVM's "reassoc" the same source gave round-off-different
+# populations (1e-15 on the first step, chaotic 1e-7 in a bed after 0.3 s) when compiled fresh
+# and when loaded from numba's cache, so a run's result depended on whether the cache was warm;
+# with {"nsz", "arcp", "contract"} a 5e-17 difference still appeared at step 22 of the tiny bed.
+# Without fast-math, 60 coupled steps are bit-identical cold and warm (measured 2026-12-16).
+# Cost, benchmarks/lbm.py --quick, paper pipe, 2 runs each alternating: float64 2 threads
+# 8.5/8.8 against 9.8/9.5 MLUPS, float32 12.1/11.1 against 12.0/13.2 (about 5-10 %).
+_FASTMATH = False
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
