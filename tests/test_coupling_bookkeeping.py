@@ -107,7 +107,8 @@ def test_self_volume_share_is_between_an_eighth_and_all():
     share = np.empty(3)
     coupling.self_volume_fraction(work.weights, np.ones(3), share)
     np.testing.assert_allclose(share[:2], [1 / 8, 1.0], atol=1e-14)
-    assert 1 / 8 < share[2] < 1.0
+    # off-centre: prod_d (s_d^2 + (1 - s_d)^2) at s = (0.2, 0.7, 0.4) = 0.68 * 0.58 * 0.52
+    assert share[2] == pytest.approx(0.68 * 0.58 * 0.52, rel=1e-12)
 
 
 def test_material_acceleration_of_a_steady_linear_shear_is_zero_and_curl_is_exact():
