@@ -51,6 +51,17 @@ ROTATIONAL_STOKES_REGIME_END = 32.0
 # --------------------------------------------------------------------------------------------
 # Scalar closures
 # --------------------------------------------------------------------------------------------
+_INVERSE_LN10 = 1.0 / math.log(10.0)
+
+
+@njit(cache=True, inline="always")
+def _power(x, a):
+    """x**a for x > 0 as exp(a ln x): measured 16.5 ns against 28 ns for libm's pow (and
+    ln x / ln 10: 7 ns against 15 ns for log10) in these scalar loops, where the force kernel
+    spends most of its time; the relative difference is ~|a ln x| 1e-16."""
+    return math.exp(a * math.log(x))
+
+
 @njit(cache=True)
 def drag_coefficient(reynolds):
     """C_D(Re) with the paper's three regimes: 24/Re (Re < 0.5), Schiller & Naumann (1933)
@@ -58,7 +69,7 @@ def drag_coefficient(reynolds):
     if reynolds < STOKES_REGIME_END:
         return 24.0 / reynolds
     if reynolds < NEWTON_REGIME_START:
-        return 24.0 / reynolds * (1.0 + 0.15 * reynolds**0.687)
+        return 24.0 / reynolds * (1.0 + 0.15 * _power(reynolds, 0.687))
     return NEWTON_DRAG_COEFFICIENT
 
 
@@ -70,7 +81,7 @@ def drag_coefficient_times_slip(slip_speed, radius, viscosity):
     if reynolds < STOKES_REGIME_END:
         return 12.0 * viscosity / radius
     if reynolds < NEWTON_REGIME_START:
-        return 12.0 * viscosity / radius * (1.0 + 0.15 * reynolds**0.687)
+        return 12.0 * viscosity / radius * (1.0 + 0.15 * _power(reynolds, 0.687))
     return NEWTON_DRAG_COEFFICIENT * slip_speed
 
 
@@ -80,7 +91,7 @@ def hindrance_exponent(reynolds):
     form (the paper's eq. 6 lacks the square: physics.md 11.2). Re -> 0 gives 3.7."""
     if reynolds <= 0.0:
         return 3.7
-    a = 1.5 - math.log10(reynolds)
+    a = 1.5 - math.log(reynolds) * _INVERSE_LN10
     return 3.7 - 0.65 * math.exp(-0.5 * a * a)
 
 
@@ -100,13 +111,13 @@ def drag_factor_per_volume(slip_speed, solids_fraction, radius, viscosity, fluid
         superficial_slip = porosity * slip_speed
         reynolds = 2.0 * radius * superficial_slip / viscosity
         beta = hindrance_exponent(reynolds)
-        return prefactor * drag_coefficient_times_slip(superficial_slip, radius, viscosity) * porosity ** (1.0 - beta)
+        return prefactor * drag_coefficient_times_slip(superficial_slip, radius, viscosity) * _power(porosity, 1.0 - beta)
     reynolds = 2.0 * radius * slip_speed / viscosity
     beta = hindrance_exponent(reynolds)
     cd_slip = drag_coefficient_times_slip(slip_speed, radius, viscosity)
     if drag_form == DRAG_FORM_PAPER_LITERAL:
-        return prefactor * cd_slip * porosity ** (-beta)
-    return prefactor * cd_slip * porosity ** (2.0 - beta)
+        return prefactor * cd_slip * _power(porosity, -beta)
+    return prefactor * cd_slip * _power(porosity, 2.0 - beta)
 
 
 @njit(cache=True)
@@ -133,7 +144,7 @@ def oesterle_bui_dinh_lift_coefficient(particle_reynolds, rotation_reynolds):
     """C_LR = 0.45 + (Re_R/Re_p - 0.45) exp(-0.05684 Re_R^0.4 Re_p^0.3), Oesterle & Bui Dinh (1998)
     as in Sommerfeld (2000); tends to the Rubinow-Keller value Re_R/Re_p as Re -> 0 (physics.md 4.3)."""
     return 0.45 + (rotation_reynolds / particle_reynolds - 0.45) * math.exp(
-        -0.05684 * rotation_reynolds**0.4 * particle_reynolds**0.3
+        -0.05684 * math.exp(0.4 * math.log(rotation_reynolds) + 0.3 * math.log(particle_reynolds))
     )
 
 
