@@ -249,6 +249,19 @@ def _find_spring(partner_old, spring_old, i, partner):
 
 
 @njit(parallel=True, cache=True)
+def relabel_partners(partner, new_index):
+    """Contact history after the particles are relabelled: every partner id >= 0 becomes
+    new_index[id] (walls keep their negative ids, EMPTY_SLOT ends a row). In place."""
+    for i in prange(partner.shape[0]):
+        for s in range(partner.shape[1]):
+            q = partner[i, s]
+            if q == EMPTY_SLOT:
+                break
+            if q >= 0:
+                partner[i, s] = new_index[q]
+
+
+@njit(parallel=True, cache=True)
 def build_neighbour_list(position, cutoff):
     """Verlet neighbour list from the cell list: for every particle i, all j != i with
     |x_i - x_j| < cutoff (both directions, so each particle can gather its own force).

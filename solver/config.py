@@ -308,6 +308,15 @@ SCHEMA: dict[str, Any] = {
             low=0.0,
             high=1.0 / 6.0,
         ),
+        "particle_sort_interval": Key(
+            "int",
+            200,
+            "steps",
+            "fluid steps between relabellings of the beads in the lattice's memory order "
+            "(0 = never); a pure relabelling that keeps the per-bead gathers and scatters "
+            "cache-local as the bed mixes (docs/performance.md)",
+            low=0,
+        ),
         "added_mass_reaction": Key(
             "bool",
             False,
@@ -481,6 +490,7 @@ class NumericsConfig:
     exclude_self_volume: bool
     acceleration_filter_steps: float
     coupling_smoothing: float
+    particle_sort_interval: int
     added_mass_reaction: bool
     outlet: str
     forces: ForceSwitches

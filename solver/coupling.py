@@ -109,6 +109,21 @@ def trilinear_weights(position, solid, periodic, nodes, weights):
     return orphans
 
 
+def cell_order(position, shape):
+    """A permutation that sorts particles by the flat (C-order) index of the node below their
+    centre, the memory order of every field here (ties keep their order: deterministic).
+
+    With the beads in this order, the 8-corner gathers and scatters of consecutive beads hit the
+    same or adjacent cache lines. Measured on the paper bed (45 000 beads, 1 thread, docs/
+    performance.md): the interpolation took 3 times less time sorted than in a random order."""
+    nx, ny, nz = shape
+    cell = np.floor(position).astype(np.int64)
+    i = np.clip(cell[:, 0], 0, nx - 1)
+    j = np.clip(cell[:, 1], 0, ny - 1)
+    k = np.clip(cell[:, 2], 0, nz - 1)
+    return np.argsort((i * ny + j) * nz + k, kind="stable")
+
+
 @njit(cache=True)
 def deposit_volume(nodes, weights, volume, phi):
     """phi_n = sum_p W_np V_p (V_cell = 1, P3.2). Overwrites phi. Serial scatter: 8 N adds, no races."""

@@ -224,6 +224,8 @@ class ParticleState:
         self.contact_forces_current = False
         # largest overlap ratio already logged (see advance_particles)
         self.overlap_warned_at = 0.0
+        # index of each bead in the array it was created from (reorder permutes the rest)
+        self.particle_id = np.arange(n, dtype=np.int64)
 
     @staticmethod
     def _vectors(name, value, n):
@@ -237,6 +239,33 @@ class ParticleState:
     @property
     def n(self):
         return self.position.shape[0]
+
+    # per-particle arrays that carry state from one step to the next (reorder permutes them;
+    # the contact scratch buffers are rewritten at every evaluation)
+    _PER_PARTICLE = ("position", "velocity", "angular_velocity", "previous_acceleration",
+                     "contact_force", "contact_torque", "contact_partner", "contact_spring",
+                     "_max_overlap", "_slot_overflow", "_contact_count", "neighbour_reference",
+                     "particle_id")
+
+    def reorder(self, order):
+        """Relabel the beads: bead i becomes the old bead ``order[i]`` (a permutation of 0..N-1).
+
+        Physics is unchanged: every per-particle array is permuted, the partner ids of the
+        tangential history are mapped to the new labels, and the Verlet list is marked stale
+        (rebuilt at the next contact evaluation). ``particle_id`` follows the beads, so
+        ``particle_id[i]`` stays the index of bead i in the initial array. Used to keep the beads
+        in the memory order of the lattice (``coupling.cell_order``): the per-bead gathers and
+        scatters of the coupling and the contact loop then touch neighbouring memory."""
+        order = np.asarray(order, dtype=np.int64)
+        n = self.n
+        if order.shape != (n,) or not np.array_equal(np.sort(order), np.arange(n)):
+            raise ValueError(f"order must be a permutation of 0..{n - 1}")
+        for name in self._PER_PARTICLE:
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+        new_index = np.empty(n, dtype=np.int64)
+        new_index[order] = np.arange(n, dtype=np.int64)
+        collisions.relabel_partners(self.contact_partner, new_index)
+        self.neighbour_cutoff = -1.0  # the list holds old labels: rebuild it
 
     def mark_moved(self):
         """Call after changing position/velocity by hand: contact forces are re-evaluated."""

@@ -94,6 +94,11 @@ class FluidizedBed:
             position = packing.pack_beads(p.particle_count, p.r_p, self.walls, seed=p.seed)
         self.particles = particles.ParticleState(position)
         n = self.particles.n
+        # beads kept in the lattice's memory order (a relabelling; particle_id tracks them)
+        self.particle_sort_interval = int(p.particle_sort_interval)
+        if self.particle_sort_interval > 0:
+            self.particles.reorder(coupling.cell_order(self.particles.position,
+                                                       geometry.solid_mask.shape))
         self.volume = np.full(n, self.particle_parameters.volume)
         self.coupling = coupling.CouplingWorkspace(geometry.solid_mask, n, dtype=p.dtype,
                                                    inlet_plane=geometry.inlet_plane)
@@ -138,8 +143,23 @@ class FluidizedBed:
     def _deposit(self):
         # (1) phi^n from x^n (the first step reuses the initial deposit)
         if self.step_index > 0:
+            if self.particle_sort_interval and self.step_index % self.particle_sort_interval == 0:
+                self.sort_particles()
             self.coupling.update_weights(self.particles.position)
             self.coupling.deposit(self.volume)
+
+    def sort_particles(self):
+        """Relabel the beads in the lattice's memory order (``coupling.cell_order``).
+
+        Only labels change: the per-bead state, with its contact history, moves with the bead,
+        and ``particles.particle_id`` keeps each bead's index in the initial array. The per-bead
+        arrays used within a step (interpolated fields, forces) are rewritten before they are
+        read, and the coupling weights are recomputed after this call, so nothing else moves.
+        Random bead order made the coupling gathers and the contact loop up to 3 and 1.4 times
+        slower than this order (docs/performance.md)."""
+        order = coupling.cell_order(self.particles.position, self.geometry.solid_mask.shape)
+        self.particles.reorder(order)
+        self.volume = np.ascontiguousarray(self.volume[order])
 
     def _mass_source(self):
         # (2) f_phi = rho/(1-phi) D phi/Dt (P3.1, corrected sign)

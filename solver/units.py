@@ -187,7 +187,8 @@ class LatticeParameters:
     ``k_n`` (normal stiffness, force/length), ``restitution`` (velocity restitution e),
     ``friction`` (mu_c), ``eta_n_pair``/``eta_n_wall`` (normal damping with m_eff = m*/2 and
     m*), ``contact_time_pair``/``contact_time_wall`` (fluid steps), ``dem_substeps``,
-    ``drag_form``, ``exclude_self_volume``, ``added_mass_reaction``, ``forces`` (dict of force switches),
+    ``drag_form``, ``exclude_self_volume``, ``added_mass_reaction``, ``particle_sort_interval``
+    (fluid steps between relabellings in memory order), ``forces`` (dict of force switches),
     ``g`` (gravity magnitude, acting in -z; ``gravity_vector`` = (0, 0, -g)).
 
     Schedule (fluid steps): ``total_steps``, ``averaging_start_step``,
@@ -252,6 +253,7 @@ class LatticeParameters:
     exclude_self_volume: bool
     acceleration_filter_steps: float
     coupling_smoothing: float
+    particle_sort_interval: int
     added_mass_reaction: bool
     forces: dict
     g: float
@@ -390,6 +392,7 @@ def lattice_parameters(cfg: "Config") -> LatticeParameters:
         exclude_self_volume=cfg.numerics.exclude_self_volume,
         acceleration_filter_steps=cfg.numerics.acceleration_filter_steps,
         coupling_smoothing=cfg.numerics.coupling_smoothing,
+        particle_sort_interval=cfg.numerics.particle_sort_interval,
         added_mass_reaction=cfg.numerics.added_mass_reaction,
         forces=dict(vars(cfg.numerics.forces)),
         g=cfg.gravity * dt**2 / dx,
