@@ -261,18 +261,59 @@ def relabel_partners(partner, new_index):
                 partner[i, s] = new_index[q]
 
 
+# Neighbours a bead can have within 2 r_p + skin: ~9 at random close packing, 12-14 in a
+# crystalline cluster with the overlaps the paper's spring allows. A list build writes up to
+# this many per bead in one sweep; a bead with more makes the build take a second, exact sweep.
+NEIGHBOUR_CAPACITY = 32
+
+
+@njit(cache=True, inline="always")
+def _scan_neighbours(k, sorted_position, cell_particles, particle_cell, cell_start, dims,
+                     cutoff_sq, out, start, capacity):
+    """Partners of the bead in cell-order slot k: every other bead closer than the cutoff, in
+    the 9 columns of 3 cells around its cell. Writes at most ``capacity`` of them to
+    out[start:], in a fixed order; returns how many there are."""
+    ny = dims[1]
+    nz = dims[2]
+    i = cell_particles[k]
+    x0 = sorted_position[k, 0]
+    x1 = sorted_position[k, 1]
+    x2 = sorted_position[k, 2]
+    c = particle_cell[i]
+    ix = c // (ny * nz)
+    iy = (c // nz) % ny
+    iz = c % nz
+    found = 0
+    for jx in range(max(ix - 1, 0), min(ix + 2, dims[0])):
+        for jy in range(max(iy - 1, 0), min(iy + 2, ny)):
+            base = (jx * ny + jy) * nz
+            for s in range(cell_start[base + max(iz - 1, 0)], cell_start[base + min(iz + 2, nz)]):
+                if s == k:
+                    continue
+                dx = sorted_position[s, 0] - x0
+                dy = sorted_position[s, 1] - x1
+                dz = sorted_position[s, 2] - x2
+                if dx * dx + dy * dy + dz * dz < cutoff_sq:
+                    if found < capacity:
+                        out[start + found] = cell_particles[s]
+                    found += 1
+    return found
+
+
 @njit(parallel=True, cache=True)
-def build_neighbour_list(position, cutoff):
+def build_neighbour_list(position, cutoff, capacity=NEIGHBOUR_CAPACITY):
     """Verlet neighbour list from the cell list: for every particle i, all j != i with
     |x_i - x_j| < cutoff (both directions, so each particle can gather its own force).
 
     Returns (offsets (N + 1,), neighbours): the partners of i are
-    neighbours[offsets[i]:offsets[i + 1]]. Cells of edge ``cutoff``; two parallel passes (count,
-    fill) over particles in cell order, each writing only its own segment. Linear in N."""
+    neighbours[offsets[i]:offsets[i + 1]], in the order of the cell search. Cells of edge
+    ``cutoff``; one parallel sweep over the particles in cell order finds the partners and
+    writes them to ``capacity`` slots per particle, which are then packed. Only when some
+    particle has more than ``capacity`` partners is a second sweep made, writing straight into
+    the packed list (the same list either way). Linear in N. Measured (paper bed, 45 000 beads,
+    1 thread): the candidate scan is ~97 % of a build, so one sweep instead of two halves it."""
     n = position.shape[0]
     origin, dims, cell_start, cell_particles, particle_cell = build_cell_list(position, cutoff)
-    ny = dims[1]
-    nz = dims[2]
     cutoff_sq = cutoff * cutoff
     # positions in cell order: the candidates of one column of 3 cells are then contiguous
     sorted_position = np.empty((n, 3))
@@ -280,40 +321,27 @@ def build_neighbour_list(position, cutoff):
         i = cell_particles[k]
         for d in range(3):
             sorted_position[k, d] = position[i, d]
-    counts = np.zeros(n + 1, dtype=np.int64)
+    counts = np.zeros(n, dtype=np.int64)
+    slots = np.empty(n * capacity, dtype=np.int64)
+    for k in prange(n):
+        i = cell_particles[k]
+        counts[i] = _scan_neighbours(k, sorted_position, cell_particles, particle_cell,
+                                     cell_start, dims, cutoff_sq, slots, i * capacity, capacity)
     offsets = np.zeros(n + 1, dtype=np.int64)
-    neighbours = np.empty(0, dtype=np.int64)
-    for sweep in range(2):
-        if sweep == 1:
-            for i in range(n):
-                offsets[i + 1] = offsets[i] + counts[i]
-            neighbours = np.empty(offsets[n], dtype=np.int64)
+    most = 0
+    for i in range(n):
+        offsets[i + 1] = offsets[i] + counts[i]
+        most = max(most, counts[i])
+    neighbours = np.empty(offsets[n], dtype=np.int64)
+    if most <= capacity:
+        for i in prange(n):
+            for m in range(counts[i]):
+                neighbours[offsets[i] + m] = slots[i * capacity + m]
+    else:
         for k in prange(n):
             i = cell_particles[k]
-            x0 = sorted_position[k, 0]
-            x1 = sorted_position[k, 1]
-            x2 = sorted_position[k, 2]
-            c = particle_cell[i]
-            ix = c // (ny * nz)
-            iy = (c // nz) % ny
-            iz = c % nz
-            found = 0
-            start = offsets[i]
-            for jx in range(max(ix - 1, 0), min(ix + 2, dims[0])):
-                for jy in range(max(iy - 1, 0), min(iy + 2, ny)):
-                    base = (jx * ny + jy) * nz
-                    for s in range(cell_start[base + max(iz - 1, 0)], cell_start[base + min(iz + 2, nz)]):
-                        if s == k:
-                            continue
-                        dx = sorted_position[s, 0] - x0
-                        dy = sorted_position[s, 1] - x1
-                        dz = sorted_position[s, 2] - x2
-                        if dx * dx + dy * dy + dz * dz < cutoff_sq:
-                            if sweep == 1:
-                                neighbours[start + found] = cell_particles[s]
-                            found += 1
-            if sweep == 0:
-                counts[i] = found
+            _scan_neighbours(k, sorted_position, cell_particles, particle_cell, cell_start, dims,
+                             cutoff_sq, neighbours, offsets[i], counts[i])
     return offsets, neighbours
 
 

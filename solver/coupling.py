@@ -177,6 +177,73 @@ def interpolate_vector(field, nodes, weights, out):
         out[p, 2] = s2
 
 
+@njit(cache=True, parallel=True)
+def interpolate_coupling_fields(velocity, velocity_previous, vorticity, acceleration, phi, nodes,
+                                weights, volume, exclude_self, u_out, vorticity_out,
+                                acceleration_out, phi_out, self_phi_out):
+    """Everything a bead feels, gathered in one pass over its 8 corners (P3.5).
+
+    u_out = the mean of the last two fluid velocities (see FluidizedBed._interpolate for why),
+    vorticity_out, acceleration_out: the vector fields, phi_out: the solids fraction; each is
+    sum_a W_a field[node_a], exactly what ``interpolate_vector``/``interpolate_scalar`` give
+    field by field. self_phi_out = V_p sum_a W_a^2, the bead's own share of phi_p
+    (``self_volume_fraction``); with ``exclude_self`` it is taken off phi_out (floored at 0).
+    One pass reads a bead's indices and weights once instead of five times and needs no
+    grid-sized mean velocity field."""
+    size = phi.size
+    flat_u = velocity.reshape(-1)
+    flat_u_old = velocity_previous.reshape(-1)
+    flat_w = vorticity.reshape(-1)
+    flat_a = acceleration.reshape(-1)
+    flat_phi = phi.reshape(-1)
+    for p in prange(nodes.shape[0]):
+        u0 = 0.0
+        u1 = 0.0
+        u2 = 0.0
+        o0 = 0.0
+        o1 = 0.0
+        o2 = 0.0
+        w0 = 0.0
+        w1 = 0.0
+        w2 = 0.0
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        f = 0.0
+        own = 0.0
+        for c in range(8):
+            wt = weights[p, c]
+            n = nodes[p, c]
+            u0 += wt * flat_u[n]
+            u1 += wt * flat_u[size + n]
+            u2 += wt * flat_u[2 * size + n]
+            o0 += wt * flat_u_old[n]
+            o1 += wt * flat_u_old[size + n]
+            o2 += wt * flat_u_old[2 * size + n]
+            w0 += wt * flat_w[n]
+            w1 += wt * flat_w[size + n]
+            w2 += wt * flat_w[2 * size + n]
+            a0 += wt * flat_a[n]
+            a1 += wt * flat_a[size + n]
+            a2 += wt * flat_a[2 * size + n]
+            f += wt * flat_phi[n]
+            own += wt * wt
+        u_out[p, 0] = 0.5 * (u0 + o0)
+        u_out[p, 1] = 0.5 * (u1 + o1)
+        u_out[p, 2] = 0.5 * (u2 + o2)
+        vorticity_out[p, 0] = w0
+        vorticity_out[p, 1] = w1
+        vorticity_out[p, 2] = w2
+        acceleration_out[p, 0] = a0
+        acceleration_out[p, 1] = a1
+        acceleration_out[p, 2] = a2
+        own *= volume[p]
+        self_phi_out[p] = own
+        if exclude_self:
+            f = max(f - own, 0.0)
+        phi_out[p] = f
+
+
 @njit(cache=True)
 def spread_reaction_force(nodes, weights, fluid_on_particle, phi, force):
     """Back-coupling (P3.1, P3.4): F_n = -sum_p W_np F_h,p / (1 - phi_n), added to ``force``.
@@ -471,7 +538,6 @@ class CouplingWorkspace:
         self.material_acceleration_filtered = np.zeros((3,) + shape, dtype=dtype)
         self.force_scratch = np.zeros((3,) + shape, dtype=dtype)
         self.velocity_previous = np.zeros((3,) + shape, dtype=dtype)
-        self.velocity_centred = np.zeros((3,) + shape, dtype=dtype)
 
     def update_weights(self, position: np.ndarray) -> None:
         orphans = trilinear_weights(position, self.excluded, self.periodic, self.nodes,

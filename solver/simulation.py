@@ -196,19 +196,11 @@ class FluidizedBed:
         # 4200, docs/coupling.md). The two-step mean removes that mode from the coupling and
         # lags the physical velocity by half a step (75 us, against a bead response time of
         # ~55 ms).
-        np.add(fl.velocity, cp.velocity_previous, out=cp.velocity_centred)
-        cp.velocity_centred *= 0.5
-        coupling.interpolate_vector(cp.velocity_centred, cp.nodes, cp.weights, self.u_p)
-        coupling.interpolate_vector(cp.vorticity, cp.nodes, cp.weights,
-                                    self.vorticity_p)
-        coupling.interpolate_vector(cp.material_acceleration_filtered, cp.nodes, cp.weights,
-                                    self.material_acceleration_p)
-        coupling.interpolate_scalar(cp.phi, cp.nodes, cp.weights, self.phi_p)
-        if self.params.exclude_self_volume:
-            # P3.2 switch: a bead does not hinder itself
-            coupling.self_volume_fraction(cp.weights, self.volume, self.self_phi_p)
-            np.subtract(self.phi_p, self.self_phi_p, out=self.phi_p)
-            np.maximum(self.phi_p, 0.0, out=self.phi_p)
+        coupling.interpolate_coupling_fields(
+            fl.velocity, cp.velocity_previous, cp.vorticity, cp.material_acceleration_filtered,
+            cp.phi, cp.nodes, cp.weights, self.volume, self.params.exclude_self_volume,
+            self.u_p, self.vorticity_p, self.material_acceleration_p, self.phi_p,
+            self.self_phi_p)  # P3.2 switch: with exclusion a bead does not hinder itself
 
     def _forces(self):
         # (3c) the fluid forces and torques on the particles (P4, P5)

@@ -5,7 +5,8 @@ records in the history slots; walls are detected where the geometry says."""
 import numpy as np
 import pytest
 
-from solver.collisions import WALL_CEILING, WALL_CYLINDER, WALL_FLOOR, PipeWalls, neighbour_pairs
+from solver.collisions import (WALL_CEILING, WALL_CYLINDER, WALL_FLOOR, PipeWalls,
+                               build_neighbour_list, neighbour_pairs)
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 
@@ -29,6 +30,23 @@ def test_neighbour_pairs_equal_brute_force(seed, cutoff):
     reference = brute_force_pairs(position, cutoff)
     assert len(reference) > 100
     assert found == reference
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("cutoff", [0.516, 1.0, 1.7])
+def test_verlet_list_equals_brute_force_with_and_without_slot_overflow(seed, cutoff):
+    # at cutoff 1.7 a bead has ~120 partners: more than the one-sweep capacity, so the exact
+    # second sweep runs; capacity 1 forces it at every cutoff. Same list either way.
+    rng = np.random.default_rng(seed)
+    position = rng.uniform([0, 0, 0], [5.0, 3.0, 9.0], (800, 3))
+    reference = brute_force_pairs(position, cutoff)
+    lists = [build_neighbour_list(position, cutoff, capacity) for capacity in (32, 1)]
+    for offsets, neighbours in lists:
+        found = [(i, int(j)) for i in range(len(position))
+                 for j in neighbours[offsets[i]:offsets[i + 1]]]
+        assert len(found) == len(set(found)) == 2 * len(reference)
+        assert {(min(i, j), max(i, j)) for i, j in found} == reference
+    assert np.array_equal(lists[0][0], lists[1][0]) and np.array_equal(lists[0][1], lists[1][1])
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -166,3 +166,55 @@ def test_smoothing_the_exchange_keeps_the_momentum_balance_exact(pipe_case):
                                atol=1e-12 * len(volume))
     assert np.all(force[:, work.solid] == 0.0)
     assert np.abs(force).max() < peak       # it does smooth
+
+
+@pytest.mark.parametrize("exclude_self", [False, True])
+def test_fused_interpolation_equals_the_field_by_field_gathers(pipe_case, exclude_self):
+    rng, solid, _, work, volume = pipe_case
+    work.deposit(volume)
+    shape = solid.shape
+    u, u_old, vort, acc = (rng.normal(size=(3,) + shape) for _ in range(4))
+    n = len(volume)
+    outs = [np.empty((n, 3)) for _ in range(3)] + [np.empty(n), np.empty(n)]
+    coupling.interpolate_coupling_fields(u, u_old, vort, acc, work.phi, work.nodes, work.weights,
+                                         volume, exclude_self, *outs)
+    expected = []
+    for field in (0.5 * (u + u_old), vort, acc):
+        e = np.empty((n, 3))
+        coupling.interpolate_vector(field, work.nodes, work.weights, e)
+        expected.append(e)
+    phi_p = np.empty(n)
+    coupling.interpolate_scalar(work.phi, work.nodes, work.weights, phi_p)
+    own = np.empty(n)
+    coupling.self_volume_fraction(work.weights, volume, own)
+    expected += [np.maximum(phi_p - own, 0.0) if exclude_self else phi_p, own]
+    for got, want in zip(outs, expected):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-14)
+    assert (outs[3] < phi_p).all() == exclude_self
+
+
+def test_smoothing_is_one_explicit_diffusion_step_of_the_fluid_momentum(pipe_case):
+    # the stencil written out with NumPy: G = (1 - phi) F; G' = G + s sum_faces (G_nb - G) over
+    # fluid neighbours inside the box; F' = G' / (1 - phi), zero on solid nodes
+    rng, solid, _, work, volume = pipe_case
+    work.deposit(volume * 30)
+    force = rng.normal(size=(3,) + solid.shape)
+    force[:, solid] = 0.0
+    share = 0.1
+    fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    g = force * fraction
+    fluid = ~solid
+    new = g.copy()
+    for axis in range(3):
+        for step in (-1, 1):
+            nb_g = np.roll(g, -step, axis=axis + 1)
+            nb_fluid = np.roll(fluid, -step, axis=axis)
+            edge = [slice(None)] * 3
+            edge[axis] = -1 if step == 1 else 0
+            nb_fluid[tuple(edge)] = False  # closed box: no wrap
+            open_face = fluid & nb_fluid
+            new += share * np.where(open_face, nb_g - g, 0.0)
+    expected = np.where(fluid, new / fraction, force)
+    coupling.smooth_momentum_exchange(force, work.phi, work.solid, work.periodic, share,
+                                      np.empty_like(force))
+    np.testing.assert_allclose(force, expected, rtol=0, atol=1e-13)
