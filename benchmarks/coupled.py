@@ -16,8 +16,10 @@ import time
 import numba
 import numpy as np
 
+from solver.collisions import build_neighbour_list
 from solver.config import load_config
 from solver.simulation import FluidizedBed
+
 
 def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml"):
     if threads:
@@ -27,6 +29,7 @@ def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml"):
     for _ in range(warmup):
         bed.step()
     samples = {name: [] for name, _ in bed.phases()}
+    builds_before = bed.particles.neighbour_builds
     for _ in range(steps):
         # the body of FluidizedBed.step, each phase on the clock
         for name, phase in bed.phases():
@@ -34,6 +37,15 @@ def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml"):
             phase()
             samples[name].append(time.perf_counter() - t)
         bed.step_index += 1
+    builds = bed.particles.neighbour_builds - builds_before
+    # the Verlet list is rebuilt inside the dem phase whenever a bead has moved skin/2; the
+    # freshly packed bed here rarely does, a collapsing or fluidized one every ~10 steps
+    pp = bed.particle_parameters
+    build_samples = []
+    for _ in range(5):
+        t = time.perf_counter()
+        build_neighbour_list(bed.particles.position, 2.0 * pp.radius + pp.neighbour_skin)
+        build_samples.append(time.perf_counter() - t)
     phase_ms = {k: 1e3 * float(np.median(v)) for k, v in samples.items()}
     total_ms = sum(phase_ms.values())
     n = bed.particles.n
@@ -49,6 +61,8 @@ def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml"):
         "particles": n,
         "fluid_nodes": bed.fluid.fluid_node_count,
         "dem_substeps": params.dem_substeps,
+        "neighbour_list_build_ms": 1e3 * float(np.median(build_samples)),
+        "neighbour_list_builds_per_step": builds / steps,
         "load_average": os.getloadavg(),
     }
 
@@ -65,6 +79,8 @@ def main(argv=None):
         print(f"  {name:14s} {ms:8.2f} ms  {100 * ms / r['step_ms']:5.1f} %")
     print(f"  {'total':14s} {r['step_ms']:8.2f} ms -> {r['wall_s_per_simulated_s']:.0f} s wall "
           f"per simulated s; coupling {r['coupling_ns_per_particle']:.0f} ns/particle")
+    print(f"  one Verlet-list build {r['neighbour_list_build_ms']:.2f} ms (inside dem; "
+          f"{r['neighbour_list_builds_per_step']:.2f} per step here, ~0.1 in a moving bed)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(r, fh, indent=1)

@@ -456,10 +456,17 @@ def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
     diffusion-based smoothing of coupling fields is standard in CFD-DEM (Capecelatro &
     Desjardins 2013, J. Comput. Phys. 238:1; Sun & Xiao 2015, J. Comput. Phys. 301:289)."""
     nc, nx, ny, nz = force.shape
+    # G = (1 - phi) F on fluid nodes and 0 on solid ones, so that a solid neighbour adds nothing
+    # to a node's sum below and only the count of open faces needs the mask. Written as
+    # G' = G (1 - share n_open) + share sum_open G_nb, this pass has no branch per face and
+    # component (paper grid, 1 thread: 2.8 ms against 4.4 for the face-by-face differences,
+    # the min of 30 interleaved calls; the results differ by 1e-15)
     for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
-                fluid_fraction = 1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION)
+                fluid_fraction = 0.0
+                if not solid[i, j, k]:
+                    fluid_fraction = 1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION)
                 for c in range(nc):
                     scratch[c, i, j, k] = force[c, i, j, k] * fluid_fraction
     for i in prange(nx):
@@ -473,30 +480,38 @@ def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
                     continue
                 kp = _step_index(k, 1, nz, periodic[2])
                 km = _step_index(k, -1, nz, periodic[2])
-                # a missing or solid neighbour exchanges nothing
-                wxp = share if ip >= 0 and not solid[ip, j, k] else 0.0
-                wxm = share if im >= 0 and not solid[im, j, k] else 0.0
-                wyp = share if jp >= 0 and not solid[i, jp, k] else 0.0
-                wym = share if jm >= 0 and not solid[i, jm, k] else 0.0
-                wzp = share if kp >= 0 and not solid[i, j, kp] else 0.0
-                wzm = share if km >= 0 and not solid[i, j, km] else 0.0
+                # a missing (closed edge) or solid neighbour exchanges nothing
+                open_faces = 0
+                if ip >= 0 and not solid[ip, j, k]:
+                    open_faces += 1
+                if im >= 0 and not solid[im, j, k]:
+                    open_faces += 1
+                if jp >= 0 and not solid[i, jp, k]:
+                    open_faces += 1
+                if jm >= 0 and not solid[i, jm, k]:
+                    open_faces += 1
+                if kp >= 0 and not solid[i, j, kp]:
+                    open_faces += 1
+                if km >= 0 and not solid[i, j, km]:
+                    open_faces += 1
+                keep = 1.0 - share * open_faces
                 inv_fraction = 1.0 / (1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
                 for c in range(nc):
-                    own = scratch[c, i, j, k]
-                    total = own
-                    if wxp != 0.0:
-                        total += wxp * (scratch[c, ip, j, k] - own)
-                    if wxm != 0.0:
-                        total += wxm * (scratch[c, im, j, k] - own)
-                    if wyp != 0.0:
-                        total += wyp * (scratch[c, i, jp, k] - own)
-                    if wym != 0.0:
-                        total += wym * (scratch[c, i, jm, k] - own)
-                    if wzp != 0.0:
-                        total += wzp * (scratch[c, i, j, kp] - own)
-                    if wzm != 0.0:
-                        total += wzm * (scratch[c, i, j, km] - own)
-                    force[c, i, j, k] = total * inv_fraction
+                    neighbours = 0.0
+                    if ip >= 0:
+                        neighbours += scratch[c, ip, j, k]
+                    if im >= 0:
+                        neighbours += scratch[c, im, j, k]
+                    if jp >= 0:
+                        neighbours += scratch[c, i, jp, k]
+                    if jm >= 0:
+                        neighbours += scratch[c, i, jm, k]
+                    if kp >= 0:
+                        neighbours += scratch[c, i, j, kp]
+                    if km >= 0:
+                        neighbours += scratch[c, i, j, km]
+                    force[c, i, j, k] = (keep * scratch[c, i, j, k]
+                                         + share * neighbours) * inv_fraction
 
 
 @njit(cache=True, parallel=True)
