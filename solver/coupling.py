@@ -57,17 +57,23 @@ def trilinear_weights(position, solid, periodic, nodes, weights):
         sx = position[p, 0] - i0
         sy = position[p, 1] - j0
         sz = position[p, 2] - k0
+        # the two indices and 1-D weights per axis, then their 8 products (corner a = 4 ax +
+        # 2 ay + az); the indices are wrapped once per axis, not once per corner
+        i_lo = _wrap(i0, nx, periodic[0])
+        i_hi = _wrap(i0 + 1, nx, periodic[0])
+        j_lo = _wrap(j0, ny, periodic[1])
+        j_hi = _wrap(j0 + 1, ny, periodic[1])
+        k_lo = _wrap(k0, nz, periodic[2])
+        k_hi = _wrap(k0 + 1, nz, periodic[2])
         total = 0.0
         for a in range(8):
-            ax = (a >> 2) & 1
-            ay = (a >> 1) & 1
-            az = a & 1
-            i = _wrap(i0 + ax, nx, periodic[0])
-            j = _wrap(j0 + ay, ny, periodic[1])
-            k = _wrap(k0 + az, nz, periodic[2])
-            w = ((sx if ax else 1.0 - sx) * (sy if ay else 1.0 - sy) * (sz if az else 1.0 - sz))
-            if solid[i, j, k]:
-                w = 0.0
+            i = i_hi if a & 4 else i_lo
+            j = j_hi if a & 2 else j_lo
+            k = k_hi if a & 1 else k_lo
+            w = 0.0
+            if not solid[i, j, k]:
+                w = ((sx if a & 4 else 1.0 - sx) * (sy if a & 2 else 1.0 - sy)
+                     * (sz if a & 1 else 1.0 - sz))
             nodes[p, a] = (i * ny + j) * nz + k
             weights[p, a] = w
             total += w
@@ -180,7 +186,7 @@ def interpolate_vector(field, nodes, weights, out):
 @njit(cache=True, parallel=True)
 def interpolate_coupling_fields(velocity, velocity_previous, vorticity, acceleration, phi, nodes,
                                 weights, volume, exclude_self, u_out, vorticity_out,
-                                acceleration_out, phi_out, self_phi_out):
+                                acceleration_out, phi_out, self_phi_out, mixture_phi_out):
     """Everything a bead feels, gathered in one pass over its 8 corners (P3.5).
 
     u_out = the mean of the last two fluid velocities (see FluidizedBed._interpolate for why),
@@ -188,6 +194,7 @@ def interpolate_coupling_fields(velocity, velocity_previous, vorticity, accelera
     sum_a W_a field[node_a], exactly what ``interpolate_vector``/``interpolate_scalar`` give
     field by field. self_phi_out = V_p sum_a W_a^2, the bead's own share of phi_p
     (``self_volume_fraction``); with ``exclude_self`` it is taken off phi_out (floored at 0).
+    mixture_phi_out is the whole phi_p either way (the mixture density includes the bead).
     One pass reads a bead's indices and weights once instead of five times and needs no
     grid-sized mean velocity field."""
     size = phi.size
@@ -239,6 +246,7 @@ def interpolate_coupling_fields(velocity, velocity_previous, vorticity, accelera
         acceleration_out[p, 2] = a2
         own *= volume[p]
         self_phi_out[p] = own
+        mixture_phi_out[p] = f
         if exclude_self:
             f = max(f - own, 0.0)
         phi_out[p] = f
