@@ -177,6 +177,7 @@ def fluid_particle_forces_kernel(
     fluid_vorticity,
     fluid_material_acceleration,
     solids_fraction,
+    mixture_solids_fraction,
     particle_velocity,
     particle_angular_velocity,
     previous_acceleration,
@@ -202,6 +203,10 @@ def fluid_particle_forces_kernel(
 ):
     """Fill (a) particle_force, (b) fluid_force_on_particle, (c) fluid_torque (all (N, 3));
     return the number of particles whose solids fraction was clipped at 0.62.
+
+    ``solids_fraction`` is the phi a bead's drag is hindered by (without its own volume when
+    the self-volume switch is on); ``mixture_solids_fraction`` the local phi of the suspension
+    in rho_bar = phi rho_p + (1 - phi) rho_f of the gravity term (always the whole phi).
 
     The added-mass switch sets C_M to 0 here; the caller must use the same C_M in the particle's
     virtual mass (ParticleParameters does). The stress-gradient switch drops the rho_f Du/Dt part
@@ -281,7 +286,11 @@ def fluid_particle_forces_kernel(
         if use_gravity:
             # (rho_p - rho_bar) g = (1 - phi)(rho_p - rho_f) g: buoyancy plus the mean pressure
             # gradient that holds the bed up (physics.md 4); no separate -V grad p.
-            w = (1.0 - phi) * buoyant_density
+            # the mixture is the whole suspension, the bead included: rho_bar uses the whole
+            # phi even when the hindrance leaves the bead's own volume out (measured: with the
+            # hindrance phi here, a self-excluded paper bed carried 1.044 of its weight)
+            phi_mixture = min(max(mixture_solids_fraction[p], 0.0), SOLIDS_FRACTION_CLIP)
+            w = (1.0 - phi_mixture) * buoyant_density
             fx += w * gravity_x
             fy += w * gravity_y
             fz += w * gravity_z
@@ -324,13 +333,16 @@ def fluid_particle_forces(
     fluid_material_acceleration,
     solids_fraction,
     out=None,
+    mixture_solids_fraction=None,
 ):
     """Fluid forces on every particle (physics.md 3.4, 4, 5; paper eq. 7 and 8).
 
     state: a ``ParticleState`` (uses velocity, angular_velocity, previous_acceleration);
     params: a ``ParticleParameters``;
     fluid_velocity, fluid_vorticity (curl u, not half of it), fluid_material_acceleration (Du/Dt):
-    (N, 3) arrays interpolated at the particle centres; solids_fraction: (N,) phi_p.
+    (N, 3) arrays interpolated at the particle centres; solids_fraction: (N,) phi_p, the phi
+    that hinders the drag; mixture_solids_fraction: (N,) the whole local phi of the mixture
+    density in the gravity term (default: solids_fraction).
     out: optional ``FluidParticleForces`` whose arrays are overwritten (avoids allocation).
     """
     n = state.velocity.shape[0]
@@ -340,6 +352,13 @@ def fluid_particle_forces(
     phi = np.ascontiguousarray(solids_fraction, dtype=np.float64)
     if phi.shape != (n,):
         raise ValueError(f"solids_fraction must have shape ({n},), got {phi.shape}")
+    if mixture_solids_fraction is None:
+        phi_mixture = phi
+    else:
+        phi_mixture = np.ascontiguousarray(mixture_solids_fraction, dtype=np.float64)
+        if phi_mixture.shape != (n,):
+            raise ValueError(f"mixture_solids_fraction must have shape ({n},), "
+                             f"got {phi_mixture.shape}")
     if out is None:
         out = FluidParticleForces(np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), 0)
     g = params.gravity_acceleration
@@ -348,6 +367,7 @@ def fluid_particle_forces(
         w,
         a,
         phi,
+        phi_mixture,
         state.velocity,
         state.angular_velocity,
         state.previous_acceleration,

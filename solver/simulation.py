@@ -108,6 +108,7 @@ class FluidizedBed:
         self.material_acceleration_p = np.zeros((n, 3))
         self.phi_p = np.zeros(n)
         self.self_phi_p = np.zeros(n)
+        self.mixture_phi_p = np.zeros(n)
         self.forces_out = forces.FluidParticleForces(np.zeros((n, 3)), np.zeros((n, 3)),
                                                      np.zeros((n, 3)), 0)
         self.step_index = 0
@@ -200,13 +201,13 @@ class FluidizedBed:
             fl.velocity, cp.velocity_previous, cp.vorticity, cp.material_acceleration_filtered,
             cp.phi, cp.nodes, cp.weights, self.volume, self.params.exclude_self_volume,
             self.u_p, self.vorticity_p, self.material_acceleration_p, self.phi_p,
-            self.self_phi_p)  # P3.2 switch: with exclusion a bead does not hinder itself
+            self.self_phi_p, self.mixture_phi_p)  # P3.2 switch: a bead does not hinder itself
 
     def _forces(self):
         # (3c) the fluid forces and torques on the particles (P4, P5)
         forces.fluid_particle_forces(self.particles, self.particle_parameters, self.u_p,
                                      self.vorticity_p, self.material_acceleration_p, self.phi_p,
-                                     out=self.forces_out)
+                                     out=self.forces_out, mixture_solids_fraction=self.mixture_phi_p)
 
     def _back_coupling(self):
         # (4) back-coupling force field on the fluid (inlet plane overridden in the kernel).

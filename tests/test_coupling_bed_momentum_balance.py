@@ -56,3 +56,12 @@ def test_bed_is_fluidized_and_healthy(bed):
     assert 0 <= f["eddy_ratio_max"] < 30
     assert 0.05 < f["bed_mean_solids_fraction"] < 0.4
     assert np.all(np.isfinite(ds.pressure_axial.values))
+
+
+def test_pressure_drop_carries_the_weight_with_the_self_volume_left_out_of_the_hindrance():
+    # the P3.2 switch changes the phi that hinders a bead's drag, not the mixture density of
+    # its gravity term. Measured 2026-12-16: 0.995 W/A (phi_bed 0.158); when the gravity term
+    # also used the reduced phi, the beads weighed (1 - phi_felt)/(1 - phi) more and the
+    # paper bed carried 1.044 W/A.
+    f = balance_figures(run(momentum_balance_config(exclude_self_volume=True)))
+    assert f["pressure_drop_over_weight"] == pytest.approx(1.0, abs=0.03), f

@@ -175,7 +175,7 @@ def test_fused_interpolation_equals_the_field_by_field_gathers(pipe_case, exclud
     shape = solid.shape
     u, u_old, vort, acc = (rng.normal(size=(3,) + shape) for _ in range(4))
     n = len(volume)
-    outs = [np.empty((n, 3)) for _ in range(3)] + [np.empty(n), np.empty(n)]
+    outs = [np.empty((n, 3)) for _ in range(3)] + [np.empty(n), np.empty(n), np.empty(n)]
     coupling.interpolate_coupling_fields(u, u_old, vort, acc, work.phi, work.nodes, work.weights,
                                          volume, exclude_self, *outs)
     expected = []
@@ -187,7 +187,7 @@ def test_fused_interpolation_equals_the_field_by_field_gathers(pipe_case, exclud
     coupling.interpolate_scalar(work.phi, work.nodes, work.weights, phi_p)
     own = np.empty(n)
     coupling.self_volume_fraction(work.weights, volume, own)
-    expected += [np.maximum(phi_p - own, 0.0) if exclude_self else phi_p, own]
+    expected += [np.maximum(phi_p - own, 0.0) if exclude_self else phi_p, own, phi_p]
     for got, want in zip(outs, expected):
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-14)
     assert (outs[3] < phi_p).all() == exclude_self

@@ -74,6 +74,32 @@ def test_back_coupling_force_excludes_gravity_and_adds_added_mass_reaction():
     assert np.allclose(out.particle_force - gravity - reaction, out.fluid_force_on_particle, rtol=1e-12, atol=1e-18)
 
 
+def test_gravity_uses_the_mixture_phi_and_the_drag_the_hindrance_phi():
+    # physics.md 4: (rho_p - rho_bar) g with rho_bar of the whole local suspension; the
+    # self-volume switch changes only the phi the drag is hindered by
+    case = _case()
+    state, u, w, a, phi = case
+    p = ParticleParameters()
+    hindrance = 0.8 * phi
+    mixed = forces.fluid_particle_forces(state, p, u, w, a, hindrance, mixture_solids_fraction=phi)
+    only_hindrance = forces.fluid_particle_forces(state, p, u, w, a, hindrance)
+    whole = forces.fluid_particle_forces(state, p, u, w, a, phi)
+    # F_h (no gravity) follows the hindrance phi alone
+    assert np.array_equal(mixed.fluid_force_on_particle, only_hindrance.fluid_force_on_particle)
+    assert not np.allclose(mixed.fluid_force_on_particle, whole.fluid_force_on_particle)
+    # the gravity part follows the mixture phi alone
+    g = np.array(p.gravity_acceleration)
+    buoyant = (p.particle_density - p.fluid_density) * p.volume
+    phi_c = np.minimum(phi, forces.SOLIDS_FRACTION_CLIP)
+    assert np.allclose(mixed.particle_force - mixed.fluid_force_on_particle,
+                       whole.particle_force - whole.fluid_force_on_particle, rtol=1e-12, atol=1e-18)
+    reaction = p.fluid_density * p.added_mass_coefficient * p.volume * state.previous_acceleration
+    assert np.allclose(mixed.particle_force - mixed.fluid_force_on_particle - reaction,
+                       ((1 - phi_c) * buoyant)[:, None] * g, rtol=1e-12, atol=1e-18)
+    with pytest.raises(ValueError, match="mixture_solids_fraction"):
+        forces.fluid_particle_forces(state, p, u, w, a, phi, mixture_solids_fraction=phi[:3])
+
+
 def test_solids_fraction_is_clipped_and_counted():
     state, u, w, a, phi = _case()
     phi = phi.copy()

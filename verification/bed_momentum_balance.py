@@ -19,11 +19,12 @@ import numpy as np
 from solver.simulation import run
 
 
-def momentum_balance_config(scale=1.0):
+def momentum_balance_config(scale=1.0, exclude_self_volume=False):
     """1500 beads, 4 cm pipe (10.3 cells), 12 cm tall, 15.25 cm/s; averages over the second
-    half of ``1.05 * scale`` s."""
+    half of ``1.05 * scale`` s. ``exclude_self_volume``: the P3.2 switch."""
     duration = 1.05 * scale
     return {"particles": {"count": 1500}, "pipe": {"diameter": 0.04, "height": 0.12},
+            "numerics": {"exclude_self_volume": bool(exclude_self_volume)},
             "inlet": {"superficial_velocity": 0.1525, "ramp_time": 0.1},
             "run": {"duration": duration, "averaging_start": round(duration * 3 / 7, 6),
                     "sample_interval": 0.0075, "snapshot_times": [], "seed": 7, "threads": 1}}
@@ -54,9 +55,11 @@ def balance_figures(ds):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps-scale", type=float, default=1.0)
+    parser.add_argument("--exclude-self-volume", action="store_true",
+                        help="a bead's own volume left out of the phi that hinders its drag")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
-    ds = run(momentum_balance_config(args.steps_scale))
+    ds = run(momentum_balance_config(args.steps_scale, args.exclude_self_volume))
     figures = balance_figures(ds)
     for name, value in figures.items():
         print(f"{name:28s} {value:.4f}")
