@@ -287,7 +287,8 @@ SCHEMA: dict[str, Any] = {
             "bool",
             False,
             "-",
-            "subtract a bead's own volume from the solids fraction it feels (physics.md 3.2)",
+            "subtract a bead's own volume from the solids fraction that hinders its drag "
+            "(physics.md 3.2); the mixture density of its gravity term keeps the whole phi",
         ),
         "acceleration_filter_steps": Key(
             "float",
