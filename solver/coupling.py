@@ -406,18 +406,25 @@ def vorticity_and_material_acceleration(velocity, velocity_previous, solid, peri
                 ux = velocity[0, i, j, k]
                 uy = velocity[1, i, j, k]
                 uz = velocity[2, i, j, k]
-                g = np.empty((3, 3))  # g[d, a] = d u_d / d x_a
-                for d in range(3):
-                    g[d, 0] = sx * (velocity[d, iu, j, k] - velocity[d, idn, j, k])
-                    g[d, 1] = sy * (velocity[d, i, ju, k] - velocity[d, i, jdn, k])
-                    g[d, 2] = sz * (velocity[d, i, j, ku] - velocity[d, i, j, kdn])
-                vorticity[0, i, j, k] = g[2, 1] - g[1, 2]
-                vorticity[1, i, j, k] = g[0, 2] - g[2, 0]
-                vorticity[2, i, j, k] = g[1, 0] - g[0, 1]
-                for d in range(3):
-                    material_acceleration[d, i, j, k] = (
-                        velocity[d, i, j, k] - velocity_previous[d, i, j, k]
-                        + ux * g[d, 0] + uy * g[d, 1] + uz * g[d, 2])
+                # d u_d / d x_a by central differences; scalars, no per-node temporary array
+                dux_dy = sy * (velocity[0, i, ju, k] - velocity[0, i, jdn, k])
+                dux_dz = sz * (velocity[0, i, j, ku] - velocity[0, i, j, kdn])
+                duy_dx = sx * (velocity[1, iu, j, k] - velocity[1, idn, j, k])
+                duy_dz = sz * (velocity[1, i, j, ku] - velocity[1, i, j, kdn])
+                duz_dx = sx * (velocity[2, iu, j, k] - velocity[2, idn, j, k])
+                duz_dy = sy * (velocity[2, i, ju, k] - velocity[2, i, jdn, k])
+                vorticity[0, i, j, k] = duz_dy - duy_dz
+                vorticity[1, i, j, k] = dux_dz - duz_dx
+                vorticity[2, i, j, k] = duy_dx - dux_dy
+                dux_dx = sx * (velocity[0, iu, j, k] - velocity[0, idn, j, k])
+                duy_dy = sy * (velocity[1, i, ju, k] - velocity[1, i, jdn, k])
+                duz_dz = sz * (velocity[2, i, j, ku] - velocity[2, i, j, kdn])
+                material_acceleration[0, i, j, k] = (
+                    ux - velocity_previous[0, i, j, k] + ux * dux_dx + uy * dux_dy + uz * dux_dz)
+                material_acceleration[1, i, j, k] = (
+                    uy - velocity_previous[1, i, j, k] + ux * duy_dx + uy * duy_dy + uz * duy_dz)
+                material_acceleration[2, i, j, k] = (
+                    uz - velocity_previous[2, i, j, k] + ux * duz_dx + uy * duz_dy + uz * duz_dz)
 
 
 @njit(cache=True, parallel=True)
