@@ -509,7 +509,9 @@ def _flatten(d, prefix=""):
 
 # run-schedule keys that may change between a run and its resumption without changing the
 # physics (a longer duration extends a finished run; wall-clock and threading choices)
-RESUMABLE_KEYS = {"run.checkpoint_interval", "run.threads"}
+# keys a run may resume with changed: they change how fast it runs, not what it computes
+# (the sort interval relabels the beads; only summation order, hence round-off, follows it)
+RESUMABLE_KEYS = {"run.checkpoint_interval", "run.threads", "numerics.particle_sort_interval"}
 
 
 def config_differences(saved: dict, current: dict):
