@@ -163,31 +163,36 @@ def interpolate_scalar(field, nodes, weights, out):
         out[p] = s
 
 
+@njit(cache=True, inline="always")
+def _vector_at(flat, size, nodes, weights, p):
+    """sum_a W_a field[d, node_a] for d = 0, 1, 2 at particle p; ``flat`` is the (3, nx, ny, nz)
+    field flattened, ``size`` the nodes per component."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for a in range(8):
+        w = weights[p, a]
+        n = nodes[p, a]
+        s0 += w * flat[n]
+        s1 += w * flat[size + n]
+        s2 += w * flat[2 * size + n]
+    return s0, s1, s2
+
+
 @njit(cache=True, parallel=True)
 def interpolate_vector(field, nodes, weights, out):
     """out_p,d = sum_a W_a field[d, node_a] for a (3, nx, ny, nz) field (P3.5)."""
     size = field.shape[1] * field.shape[2] * field.shape[3]
     flat = field.reshape(-1)
     for p in prange(nodes.shape[0]):
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for a in range(8):
-            w = weights[p, a]
-            n = nodes[p, a]
-            s0 += w * flat[n]
-            s1 += w * flat[size + n]
-            s2 += w * flat[2 * size + n]
-        out[p, 0] = s0
-        out[p, 1] = s1
-        out[p, 2] = s2
+        out[p, 0], out[p, 1], out[p, 2] = _vector_at(flat, size, nodes, weights, p)
 
 
 @njit(cache=True, parallel=True)
 def interpolate_coupling_fields(velocity, velocity_previous, vorticity, acceleration, phi, nodes,
                                 weights, volume, exclude_self, u_out, vorticity_out,
                                 acceleration_out, phi_out, self_phi_out, mixture_phi_out):
-    """Everything a bead feels, gathered in one pass over its 8 corners (P3.5).
+    """Everything a bead feels, gathered in one kernel (P3.5).
 
     u_out = the mean of the last two fluid velocities (see FluidizedBed._interpolate for why),
     vorticity_out, acceleration_out: the vector fields, phi_out: the solids fraction; each is
@@ -195,8 +200,8 @@ def interpolate_coupling_fields(velocity, velocity_previous, vorticity, accelera
     field by field. self_phi_out = V_p sum_a W_a^2, the bead's own share of phi_p
     (``self_volume_fraction``); with ``exclude_self`` it is taken off phi_out (floored at 0).
     mixture_phi_out is the whole phi_p either way (the mixture density includes the bead).
-    One pass reads a bead's indices and weights once instead of five times and needs no
-    grid-sized mean velocity field."""
+    One kernel needs no grid-sized mean velocity field, and a bead's indices and weights stay
+    in cache for all five gathers (measured no faster than five kernels, 6.8 ms against 6.6)."""
     size = phi.size
     flat_u = velocity.reshape(-1)
     flat_u_old = velocity_previous.reshape(-1)
@@ -204,46 +209,21 @@ def interpolate_coupling_fields(velocity, velocity_previous, vorticity, accelera
     flat_a = acceleration.reshape(-1)
     flat_phi = phi.reshape(-1)
     for p in prange(nodes.shape[0]):
-        u0 = 0.0
-        u1 = 0.0
-        u2 = 0.0
-        o0 = 0.0
-        o1 = 0.0
-        o2 = 0.0
-        w0 = 0.0
-        w1 = 0.0
-        w2 = 0.0
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
+        u0, u1, u2 = _vector_at(flat_u, size, nodes, weights, p)
+        o0, o1, o2 = _vector_at(flat_u_old, size, nodes, weights, p)
+        u_out[p, 0] = 0.5 * (u0 + o0)
+        u_out[p, 1] = 0.5 * (u1 + o1)
+        u_out[p, 2] = 0.5 * (u2 + o2)
+        vorticity_out[p, 0], vorticity_out[p, 1], vorticity_out[p, 2] = _vector_at(
+            flat_w, size, nodes, weights, p)
+        acceleration_out[p, 0], acceleration_out[p, 1], acceleration_out[p, 2] = _vector_at(
+            flat_a, size, nodes, weights, p)
         f = 0.0
         own = 0.0
         for c in range(8):
             wt = weights[p, c]
-            n = nodes[p, c]
-            u0 += wt * flat_u[n]
-            u1 += wt * flat_u[size + n]
-            u2 += wt * flat_u[2 * size + n]
-            o0 += wt * flat_u_old[n]
-            o1 += wt * flat_u_old[size + n]
-            o2 += wt * flat_u_old[2 * size + n]
-            w0 += wt * flat_w[n]
-            w1 += wt * flat_w[size + n]
-            w2 += wt * flat_w[2 * size + n]
-            a0 += wt * flat_a[n]
-            a1 += wt * flat_a[size + n]
-            a2 += wt * flat_a[2 * size + n]
-            f += wt * flat_phi[n]
+            f += wt * flat_phi[nodes[p, c]]
             own += wt * wt
-        u_out[p, 0] = 0.5 * (u0 + o0)
-        u_out[p, 1] = 0.5 * (u1 + o1)
-        u_out[p, 2] = 0.5 * (u2 + o2)
-        vorticity_out[p, 0] = w0
-        vorticity_out[p, 1] = w1
-        vorticity_out[p, 2] = w2
-        acceleration_out[p, 0] = a0
-        acceleration_out[p, 1] = a1
-        acceleration_out[p, 2] = a2
         own *= volume[p]
         self_phi_out[p] = own
         mixture_phi_out[p] = f
