@@ -60,7 +60,9 @@ class FluidizedBed:
     """Fluid + particles + coupling in lattice units, advanced by :meth:`step`.
 
     ``params`` is a :class:`solver.units.LatticeParameters`. ``position`` (N, 3) optionally
-    replaces the seeded initial packing (tests use it)."""
+    replaces the seeded initial packing (tests use it). Unless ``particle_sort_interval`` is 0
+    the beads are kept in the lattice's memory order, so ``particles.position[i]`` is the bead
+    that started as row ``particles.particle_id[i]``."""
 
     def __init__(self, params, position=None):
         self.params = params
