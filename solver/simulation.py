@@ -96,12 +96,11 @@ class FluidizedBed:
             position = packing.pack_beads(p.particle_count, p.r_p, self.walls, seed=p.seed)
         self.particles = particles.ParticleState(position)
         n = self.particles.n
+        self.volume = np.full(n, self.particle_parameters.volume)
         # beads kept in the lattice's memory order (a relabelling; particle_id tracks them)
         self.particle_sort_interval = int(p.particle_sort_interval)
         if self.particle_sort_interval > 0:
-            self.particles.reorder(coupling.cell_order(self.particles.position,
-                                                       geometry.solid_mask.shape))
-        self.volume = np.full(n, self.particle_parameters.volume)
+            self.sort_particles()
         self.coupling = coupling.CouplingWorkspace(geometry.solid_mask, n, dtype=p.dtype,
                                                    inlet_plane=geometry.inlet_plane)
         # per-particle interpolated fields (structure of arrays)
@@ -509,10 +508,9 @@ def _flatten(d, prefix=""):
     return out
 
 
-# run-schedule keys that may change between a run and its resumption without changing the
-# physics (a longer duration extends a finished run; wall-clock and threading choices)
-# keys a run may resume with changed: they change how fast it runs, not what it computes
-# (the sort interval relabels the beads; only summation order, hence round-off, follows it)
+# keys that may change between a run and its resumption: they change how fast it runs, not
+# what it computes (wall-clock and threading choices; the sort interval relabels the beads, so
+# only the summation order, hence round-off, follows it)
 RESUMABLE_KEYS = {"run.checkpoint_interval", "run.threads", "numerics.particle_sort_interval"}
 
 
