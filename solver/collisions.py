@@ -16,9 +16,15 @@ port can follow it one thread per particle:
   evaluations are exact floating-point negatives of each other (every quantity is computed from
   negated inputs in the same order), so Newton's third law holds to round-off.
 * Tangential history: fixed-capacity slots per particle, keyed by the partner id (walls have
-  negative ids). Each side keeps its own copy of the pair's spring, and the two copies stay exact
-  negatives. The kernel reads the previous slots and writes a fresh set, so a contact that opened
-  is dropped simply by not being written (double buffering: the caller swaps the two buffers).
+  negative ids), with a dense per-particle count of the slots in use (int8; slots at or beyond
+  the count hold stale values and are never read). Each side keeps its own copy of the pair's
+  spring, and the two copies stay exact negatives. The kernel reads the previous slots and writes
+  a fresh set, so a contact that opened is dropped simply by not being written (double
+  buffering: the caller swaps the two buffers). A particle without contacts writes only its
+  count byte: an end-of-row marker in the (N, 16) partner array instead dirtied one of its cache
+  lines per particle and call (0.28 of 2.1 ms per call for the paper bed, docs/performance.md).
+* Diagnostics (deepest overlap, slot overflows, contact count) are reduced per thread chunk
+  inside the kernel, not written per particle.
 """
 
 import math
@@ -31,7 +37,9 @@ from numba import njit, prange
 # (kissing number) plus up to 3 walls; 16 leaves one spare. Overlaps of ~15 % of r_p in a statically
 # loaded bed could allow a 13th: contacts without a slot are counted (slot_overflow), not lost.
 CONTACT_SLOTS = 16
-EMPTY_SLOT = -1
+# dtype of the per-particle count of history slots in use: CONTACT_SLOTS must fit
+HISTORY_COUNT_DTYPE = np.int8
+assert CONTACT_SLOTS <= np.iinfo(HISTORY_COUNT_DTYPE).max
 # Largest cell grid the neighbour search builds (2^26 cells = 0.5 GB of counters): the paper pipe
 # at 128 nodes needs 0.3 M cells of edge 0.616.
 MAX_CELLS = 1 << 26
@@ -238,27 +246,32 @@ def spring_dashpot_contact(
 
 
 @njit(cache=True, inline="always")
-def _find_spring(partner_old, spring_old, i, partner):
-    for s in range(partner_old.shape[1]):
-        q = partner_old[i, s]
-        if q == partner:
+def _find_spring(partner_old, spring_old, count_old, i, partner):
+    for s in range(count_old[i]):
+        if partner_old[i, s] == partner:
             return spring_old[i, s, 0], spring_old[i, s, 1], spring_old[i, s, 2]
-        if q == EMPTY_SLOT:
-            break
     return 0.0, 0.0, 0.0
 
 
 @njit(parallel=True, cache=True)
-def relabel_partners(partner, new_index):
-    """Contact history after the particles are relabelled: every partner id >= 0 becomes
-    new_index[id] (walls keep their negative ids, EMPTY_SLOT ends a row). In place."""
+def relabel_partners(partner, count, new_index):
+    """Contact history after the particles are relabelled: every partner id >= 0 in the
+    count[i] slots in use of row i becomes new_index[id] (walls keep their negative ids). In
+    place."""
     for i in prange(partner.shape[0]):
-        for s in range(partner.shape[1]):
+        for s in range(count[i]):
             q = partner[i, s]
-            if q == EMPTY_SLOT:
-                break
             if q >= 0:
                 partner[i, s] = new_index[q]
+
+
+def history_count_from_terminated_rows(partner):
+    """Slots in use per row of a partner array whose rows end at the first -1 (the history
+    format of checkpoints written before 2026-12-17)."""
+    partner = np.asarray(partner)
+    empty = partner == -1
+    count = np.where(empty.any(axis=1), empty.argmax(axis=1), partner.shape[1])
+    return count.astype(HISTORY_COUNT_DTYPE)
 
 
 # Neighbours a bead can have within 2 r_p + skin: ~9 at random close packing, 12-14 in a
@@ -382,153 +395,183 @@ def contact_forces_kernel(
     neighbours,
     partner_old,
     spring_old,
+    count_old,
     partner_new,
     spring_new,
+    count_new,
     contact_force,
     contact_torque,
-    max_overlap,
-    slot_overflow,
-    contact_count,
+    chunk_diagnostics,
 ):
     """Contact forces and torques on every particle (overwrites contact_force, contact_torque).
 
     neighbour_offsets/neighbours: a Verlet list (``build_neighbour_list``) with cutoff 2 r + skin,
     valid while no particle has moved more than skin/2 since it was built (the caller checks).
-    partner_old/spring_old: the history written by the previous call; partner_new/spring_new are
-    filled with the contacts that exist now (the caller swaps them afterwards). ``dt`` is the
-    sub-step used to increment the tangential springs (0 evaluates forces without advancing them).
-    max_overlap[i]: the largest overlap of particle i; slot_overflow[i]: contacts of i that found no
-    free slot (their spring restarts from zero next time; should stay 0); contact_count[i]: the
-    number of active contacts of i (pairs appear on both sides, walls once)."""
+    partner_old/spring_old/count_old: the history written by the previous call (count_old[i]
+    slots in use in row i); partner_new/spring_new/count_new are filled with the contacts that
+    exist now (the caller swaps them afterwards). ``dt`` is the sub-step used to increment the
+    tangential springs (0 evaluates forces without advancing them).
+    chunk_diagnostics (T, 3): the particles are split into T contiguous chunks (T = the number of
+    threads, one chunk each); row c receives, over chunk c, the largest overlap, the contacts
+    that found no free slot (their spring restarts from zero next time; should stay 0) and the
+    active contacts (pairs counted from both sides, walls once)."""
     n = position.shape[0]
     slots = partner_new.shape[1]
     contact_distance = 2.0 * radius
     contact_distance_sq = contact_distance * contact_distance
-    for i in prange(n):
-        xi0 = position[i, 0]
-        xi1 = position[i, 1]
-        xi2 = position[i, 2]
-        vi0 = velocity[i, 0]
-        vi1 = velocity[i, 1]
-        vi2 = velocity[i, 2]
-        wi0 = angular_velocity[i, 0]
-        wi1 = angular_velocity[i, 1]
-        wi2 = angular_velocity[i, 2]
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
-        used = 0
-        overflow = 0
-        deepest = 0.0
-        for s in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
-            j = neighbours[s]
-            dx = position[j, 0] - xi0
-            dy = position[j, 1] - xi1
-            dz = position[j, 2] - xi2
-            dist_sq = dx * dx + dy * dy + dz * dz
-            if dist_sq >= contact_distance_sq:
-                continue
-            dist = math.sqrt(dist_sq)
-            overlap = contact_distance - dist
-            inverse_dist = 1.0 / dist
-            nx_ = dx * inverse_dist
-            ny_ = dy * inverse_dist
-            nz_ = dz * inverse_dist
-            # v_c = v_i - v_j + (r w_i + r w_j) x n  (physics.md 6)
-            sx = radius * (wi0 + angular_velocity[j, 0])
-            sy = radius * (wi1 + angular_velocity[j, 1])
-            sz = radius * (wi2 + angular_velocity[j, 2])
-            vcx = (vi0 - velocity[j, 0]) + (sy * nz_ - sz * ny_)
-            vcy = (vi1 - velocity[j, 1]) + (sz * nx_ - sx * nz_)
-            vcz = (vi2 - velocity[j, 2]) + (sx * ny_ - sy * nx_)
-            sp0, sp1, sp2 = _find_spring(partner_old, spring_old, i, j)
-            a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
-                nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
-                normal_stiffness, normal_damping_pair, tangential_stiffness,
-                tangential_damping_pair, friction, dt,
-            )
-            fx += a0
-            fy += a1
-            fz += a2
-            tx += b0
-            ty += b1
-            tz += b2
-            if overlap > deepest:
-                deepest = overlap
-            if used < slots:
-                partner_new[i, used] = j
-                spring_new[i, used, 0] = sp0
-                spring_new[i, used, 1] = sp1
-                spring_new[i, used, 2] = sp2
-                used += 1
-            else:
-                overflow += 1
-        # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
-        for wall in range(3):
-            if wall == 0:
-                ex = xi0 - axis_x
-                ey = xi1 - axis_y
-                rho = math.sqrt(ex * ex + ey * ey)
-                overlap = radius - (wall_radius - rho)
-                if overlap <= 0.0 or rho == 0.0:
-                    continue
-                nx_ = ex / rho
-                ny_ = ey / rho
-                nz_ = 0.0
-                code = WALL_CYLINDER
-            elif wall == 1:
-                overlap = radius - (xi2 - z_floor)
-                if overlap <= 0.0:
-                    continue
-                nx_ = 0.0
-                ny_ = 0.0
-                nz_ = -1.0
-                code = WALL_FLOOR
-            else:
-                overlap = radius - (z_ceiling - xi2)
-                if overlap <= 0.0:
-                    continue
-                nx_ = 0.0
-                ny_ = 0.0
-                nz_ = 1.0
-                code = WALL_CEILING
-            # v_c = v_i + r w_i x n
-            vcx = vi0 + radius * (wi1 * nz_ - wi2 * ny_)
-            vcy = vi1 + radius * (wi2 * nx_ - wi0 * nz_)
-            vcz = vi2 + radius * (wi0 * ny_ - wi1 * nx_)
-            sp0, sp1, sp2 = _find_spring(partner_old, spring_old, i, code)
-            a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
-                nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
-                normal_stiffness, normal_damping_wall, tangential_stiffness,
-                tangential_damping_wall, friction, dt,
-            )
-            fx += a0
-            fy += a1
-            fz += a2
-            tx += b0
-            ty += b1
-            tz += b2
-            if overlap > deepest:
-                deepest = overlap
-            if used < slots:
-                partner_new[i, used] = code
-                spring_new[i, used, 0] = sp0
-                spring_new[i, used, 1] = sp1
-                spring_new[i, used, 2] = sp2
-                used += 1
-            else:
-                overflow += 1
-        contact_count[i] = used + overflow
+    nchunks = chunk_diagnostics.shape[0]
+    for chunk in prange(nchunks):
+        chunk_deepest = 0.0
+        chunk_overflow = 0
+        chunk_contacts = 0
+        for i in range((chunk * n) // nchunks, ((chunk + 1) * n) // nchunks):
+            deepest, overflow, used = _particle_contacts(
+                i, position, velocity, angular_velocity, radius, normal_stiffness,
+                normal_damping_pair, normal_damping_wall, tangential_stiffness,
+                tangential_damping_pair, tangential_damping_wall, friction, dt, axis_x, axis_y,
+                wall_radius, z_floor, z_ceiling, neighbour_offsets, neighbours, partner_old,
+                spring_old, count_old, partner_new, spring_new, contact_force, contact_torque,
+                slots, contact_distance, contact_distance_sq)
+            count_new[i] = used
+            chunk_deepest = max(chunk_deepest, deepest)
+            chunk_overflow += overflow
+            chunk_contacts += used + overflow
+        chunk_diagnostics[chunk, 0] = chunk_deepest
+        chunk_diagnostics[chunk, 1] = chunk_overflow
+        chunk_diagnostics[chunk, 2] = chunk_contacts
+
+
+@njit(cache=True, inline="always")
+def _particle_contacts(
+    i, position, velocity, angular_velocity, radius, normal_stiffness, normal_damping_pair,
+    normal_damping_wall, tangential_stiffness, tangential_damping_pair, tangential_damping_wall,
+    friction, dt, axis_x, axis_y, wall_radius, z_floor, z_ceiling, neighbour_offsets, neighbours,
+    partner_old, spring_old, count_old, partner_new, spring_new, contact_force, contact_torque,
+    slots, contact_distance, contact_distance_sq,
+):
+    """Contact force and torque on particle i and its new history rows; returns (deepest
+    overlap, contacts without a slot, slots used)."""
+    xi0 = position[i, 0]
+    xi1 = position[i, 1]
+    xi2 = position[i, 2]
+    vi0 = velocity[i, 0]
+    vi1 = velocity[i, 1]
+    vi2 = velocity[i, 2]
+    wi0 = angular_velocity[i, 0]
+    wi1 = angular_velocity[i, 1]
+    wi2 = angular_velocity[i, 2]
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    used = 0
+    overflow = 0
+    deepest = 0.0
+    for s in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        j = neighbours[s]
+        dx = position[j, 0] - xi0
+        dy = position[j, 1] - xi1
+        dz = position[j, 2] - xi2
+        dist_sq = dx * dx + dy * dy + dz * dz
+        if dist_sq >= contact_distance_sq:
+            continue
+        dist = math.sqrt(dist_sq)
+        overlap = contact_distance - dist
+        inverse_dist = 1.0 / dist
+        nx_ = dx * inverse_dist
+        ny_ = dy * inverse_dist
+        nz_ = dz * inverse_dist
+        # v_c = v_i - v_j + (r w_i + r w_j) x n  (physics.md 6)
+        sx = radius * (wi0 + angular_velocity[j, 0])
+        sy = radius * (wi1 + angular_velocity[j, 1])
+        sz = radius * (wi2 + angular_velocity[j, 2])
+        vcx = (vi0 - velocity[j, 0]) + (sy * nz_ - sz * ny_)
+        vcy = (vi1 - velocity[j, 1]) + (sz * nx_ - sx * nz_)
+        vcz = (vi2 - velocity[j, 2]) + (sx * ny_ - sy * nx_)
+        sp0, sp1, sp2 = _find_spring(partner_old, spring_old, count_old, i, j)
+        a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
+            nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
+            normal_stiffness, normal_damping_pair, tangential_stiffness,
+            tangential_damping_pair, friction, dt,
+        )
+        fx += a0
+        fy += a1
+        fz += a2
+        tx += b0
+        ty += b1
+        tz += b2
+        if overlap > deepest:
+            deepest = overlap
         if used < slots:
-            partner_new[i, used] = EMPTY_SLOT
-        contact_force[i, 0] = fx
-        contact_force[i, 1] = fy
-        contact_force[i, 2] = fz
-        contact_torque[i, 0] = tx
-        contact_torque[i, 1] = ty
-        contact_torque[i, 2] = tz
-        max_overlap[i] = deepest
-        slot_overflow[i] = overflow
+            partner_new[i, used] = j
+            spring_new[i, used, 0] = sp0
+            spring_new[i, used, 1] = sp1
+            spring_new[i, used, 2] = sp2
+            used += 1
+        else:
+            overflow += 1
+    # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
+    for wall in range(3):
+        if wall == 0:
+            ex = xi0 - axis_x
+            ey = xi1 - axis_y
+            rho = math.sqrt(ex * ex + ey * ey)
+            overlap = radius - (wall_radius - rho)
+            if overlap <= 0.0 or rho == 0.0:
+                continue
+            nx_ = ex / rho
+            ny_ = ey / rho
+            nz_ = 0.0
+            code = WALL_CYLINDER
+        elif wall == 1:
+            overlap = radius - (xi2 - z_floor)
+            if overlap <= 0.0:
+                continue
+            nx_ = 0.0
+            ny_ = 0.0
+            nz_ = -1.0
+            code = WALL_FLOOR
+        else:
+            overlap = radius - (z_ceiling - xi2)
+            if overlap <= 0.0:
+                continue
+            nx_ = 0.0
+            ny_ = 0.0
+            nz_ = 1.0
+            code = WALL_CEILING
+        # v_c = v_i + r w_i x n
+        vcx = vi0 + radius * (wi1 * nz_ - wi2 * ny_)
+        vcy = vi1 + radius * (wi2 * nx_ - wi0 * nz_)
+        vcz = vi2 + radius * (wi0 * ny_ - wi1 * nx_)
+        sp0, sp1, sp2 = _find_spring(partner_old, spring_old, count_old, i, code)
+        a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
+            nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
+            normal_stiffness, normal_damping_wall, tangential_stiffness,
+            tangential_damping_wall, friction, dt,
+        )
+        fx += a0
+        fy += a1
+        fz += a2
+        tx += b0
+        ty += b1
+        tz += b2
+        if overlap > deepest:
+            deepest = overlap
+        if used < slots:
+            partner_new[i, used] = code
+            spring_new[i, used, 0] = sp0
+            spring_new[i, used, 1] = sp1
+            spring_new[i, used, 2] = sp2
+            used += 1
+        else:
+            overflow += 1
+    contact_force[i, 0] = fx
+    contact_force[i, 1] = fy
+    contact_force[i, 2] = fz
+    contact_torque[i, 0] = tx
+    contact_torque[i, 1] = ty
+    contact_torque[i, 2] = tz
+    return deepest, overflow, used
+

@@ -25,6 +25,7 @@ import math
 import warnings
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -190,8 +191,9 @@ class ParticleState:
     previous_acceleration: (N, 3) dv/dt over the last fluid step (for the added-mass reaction in
     F_h, physics.md 3.4).
     contact_force, contact_torque: (N, 3) from the last contact evaluation.
-    contact_partner (N, S) int64 and contact_spring (N, S, 3): the tangential history, one slot per
-    active contact keyed by partner id (walls: collisions.WALL_*), terminated by EMPTY_SLOT.
+    contact_partner (N, S) int64, contact_spring (N, S, 3) and contact_history_count (N,) int8:
+    the tangential history, one slot per active contact keyed by partner id (walls:
+    collisions.WALL_*); row i has contact_history_count[i] slots in use, the rest are stale.
     """
 
     def __init__(self, position, velocity=None, angular_velocity=None):
@@ -206,14 +208,13 @@ class ParticleState:
         self.contact_force = np.zeros((n, 3))
         self.contact_torque = np.zeros((n, 3))
         s = collisions.CONTACT_SLOTS
-        self.contact_partner = np.full((n, s), collisions.EMPTY_SLOT, dtype=np.int64)
+        self.contact_partner = np.zeros((n, s), dtype=np.int64)
         self.contact_spring = np.zeros((n, s, 3))
+        self.contact_history_count = np.zeros(n, dtype=collisions.HISTORY_COUNT_DTYPE)
         # second history buffer (double buffering, see collisions.py)
-        self._partner_scratch = np.full((n, s), collisions.EMPTY_SLOT, dtype=np.int64)
+        self._partner_scratch = np.zeros((n, s), dtype=np.int64)
         self._spring_scratch = np.zeros((n, s, 3))
-        self._max_overlap = np.zeros(n)
-        self._slot_overflow = np.zeros(n, dtype=np.int64)
-        self._contact_count = np.zeros(n, dtype=np.int64)
+        self._count_scratch = np.zeros(n, dtype=collisions.HISTORY_COUNT_DTYPE)
         # Verlet neighbour list (collisions.build_neighbour_list), rebuilt on demand
         self.neighbour_offsets = np.zeros(n + 1, dtype=np.int64)
         self.neighbours = np.zeros(0, dtype=np.int64)
@@ -244,8 +245,7 @@ class ParticleState:
     # the contact scratch buffers are rewritten at every evaluation)
     _PER_PARTICLE = ("position", "velocity", "angular_velocity", "previous_acceleration",
                      "contact_force", "contact_torque", "contact_partner", "contact_spring",
-                     "_max_overlap", "_slot_overflow", "_contact_count", "neighbour_reference",
-                     "particle_id")
+                     "contact_history_count", "neighbour_reference", "particle_id")
 
     def reorder(self, order):
         """Relabel the beads: bead i becomes the old bead ``order[i]`` (a permutation of 0..N-1).
@@ -264,7 +264,7 @@ class ParticleState:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
         new_index = np.empty(n, dtype=np.int64)
         new_index[order] = np.arange(n, dtype=np.int64)
-        collisions.relabel_partners(self.contact_partner, new_index)
+        collisions.relabel_partners(self.contact_partner, self.contact_history_count, new_index)
         self.neighbour_cutoff = -1.0  # the list holds old labels: rebuild it
 
     def mark_moved(self):
@@ -273,13 +273,8 @@ class ParticleState:
 
     def contacts(self):
         """Active contacts as a set of (i, partner) (partner < 0: a wall), from the history."""
-        out = set()
-        for i, row in enumerate(self.contact_partner):
-            for q in row:
-                if q == collisions.EMPTY_SLOT:
-                    break
-                out.add((i, int(q)))
-        return out
+        return {(i, int(q)) for i, row in enumerate(self.contact_partner)
+                for q in row[:self.contact_history_count[i]]}
 
 
 class ContactDiagnostics(NamedTuple):
@@ -340,7 +335,9 @@ def _update_neighbour_list(state, params):
     state.neighbour_builds += 1
 
 
-def _evaluate_contacts(state, params, walls, dt):
+def _evaluate_contacts(state, params, walls, dt, chunk_diagnostics):
+    """Contact forces at the current positions (springs advanced by dt); fills
+    chunk_diagnostics, (threads, 3): deepest overlap, slot overflows, contacts per chunk."""
     _update_neighbour_list(state, params)
     collisions.contact_forces_kernel(
         state.position,
@@ -364,16 +361,17 @@ def _evaluate_contacts(state, params, walls, dt):
         state.neighbours,
         state.contact_partner,
         state.contact_spring,
+        state.contact_history_count,
         state._partner_scratch,
         state._spring_scratch,
+        state._count_scratch,
         state.contact_force,
         state.contact_torque,
-        state._max_overlap,
-        state._slot_overflow,
-        state._contact_count,
+        chunk_diagnostics,
     )
     state.contact_partner, state._partner_scratch = state._partner_scratch, state.contact_partner
     state.contact_spring, state._spring_scratch = state._spring_scratch, state.contact_spring
+    state.contact_history_count, state._count_scratch = state._count_scratch, state.contact_history_count
 
 
 def _force_array(name, value, n):
@@ -404,17 +402,18 @@ def advance_particles(state, params, walls, external_force, external_torque=None
     dt = 1.0 / n_sub
     inverse_mass = 1.0 / params.dem_mass
     inverse_inertia = 1.0 / params.moment_of_inertia
+    # one row per thread chunk of the contact kernel (at least one: the kernel writes row 0)
+    chunk_diagnostics = np.zeros((max(1, min(numba.get_num_threads(), n)), 3))
     if not state.contact_forces_current:
         # forces at the current positions, springs not advanced (dt = 0)
-        _evaluate_contacts(state, params, walls, 0.0)
+        _evaluate_contacts(state, params, walls, 0.0, chunk_diagnostics)
         state.contact_forces_current = True
     v_start = state.velocity.copy()
     deepest = 0.0
     overflow = 0
-    n_contacts = 0
     half_kick_and_drift(state.position, state.velocity, f_ext, state.contact_force, inverse_mass, dt)
     for sub in range(n_sub):
-        _evaluate_contacts(state, params, walls, dt)
+        _evaluate_contacts(state, params, walls, dt, chunk_diagnostics)
         if sub < n_sub - 1:
             kick_spin_and_drift(
                 state.position, state.velocity, state.angular_velocity, f_ext, state.contact_force, t_ext,
@@ -425,10 +424,9 @@ def advance_particles(state, params, walls, external_force, external_torque=None
                 state.velocity, state.angular_velocity, f_ext, state.contact_force, t_ext,
                 state.contact_torque, inverse_mass, inverse_inertia, dt,
             )
-        if n:
-            deepest = max(deepest, float(state._max_overlap.max()))
-            overflow += int(state._slot_overflow.sum())
-    n_contacts = int(state._contact_count.sum()) if n else 0
+        deepest = max(deepest, float(chunk_diagnostics[:, 0].max()))
+        overflow += int(chunk_diagnostics[:, 1].sum())
+    n_contacts = int(chunk_diagnostics[:, 2].sum())
     np.subtract(state.velocity, v_start, out=state.previous_acceleration)
     ratio = deepest / params.radius
     # physics.md 6: log overlaps above 5 % of r_p; once per state, then only when the record

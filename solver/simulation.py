@@ -293,16 +293,27 @@ class FluidizedBed:
         for key, value in s.items():
             if key.startswith("particle_"):
                 name = key[len("particle_"):]
+                if name in _REMOVED_PARTICLE_ARRAYS:
+                    continue
                 current = getattr(st, name)
                 if isinstance(current, np.ndarray):
                     setattr(st, name, np.array(value, dtype=current.dtype))
                 else:
                     setattr(st, name, type(current)(value))
+        if "particle_contact_history_count" not in s:
+            # a checkpoint written before 2026-12-17: its history rows end at the first -1
+            st.contact_history_count = collisions.history_count_from_terminated_rows(st.contact_partner)
+            st._count_scratch = collisions.history_count_from_terminated_rows(st._partner_scratch)
         cp.phi[...] = s["phi"]
         cp.phi_previous[...] = s["phi_previous"]
         cp.velocity_previous[...] = s["velocity_previous"]
         cp.material_acceleration_filtered[...] = s["material_acceleration_filtered"]
         cp.update_weights(st.position)
+
+
+# per-particle contact diagnostics that checkpoints written before 2026-12-17 still hold (the
+# contact kernel now reduces them per thread chunk)
+_REMOVED_PARTICLE_ARRAYS = ("_max_overlap", "_slot_overflow", "_contact_count")
 
 
 # ---------------------------------------------------------------------- watchdog

@@ -86,3 +86,32 @@ def test_sigterm_writes_a_checkpoint_and_a_changed_config_is_refused(tmp_path):
     line = changed.stderr.strip().splitlines()[-1]
     assert "particles.friction" in line and "inlet.superficial_velocity" in line
     assert "--restart" in line
+
+
+def test_checkpoint_of_the_terminated_history_format_loads_with_its_contacts():
+    """Checkpoints written before 2026-12-17 end each history row at the first -1 and hold three
+    per-bead contact diagnostics the kernel no longer keeps: they load with the same contacts."""
+    from solver.config import load_config
+    from solver.simulation import FluidizedBed
+
+    params = load_config(tiny_bed_config()).lattice()
+    bed = FluidizedBed(params)
+    for _ in range(300):  # the beads have settled into contacts with springs
+        bed.step()
+    st = bed.particles
+    assert len(st.contacts()) > 30
+    old = {k: np.array(v, copy=True) for k, v in bed.state_arrays().items()}
+    for partner, count in (("particle_contact_partner", "particle_contact_history_count"),
+                           ("particle__partner_scratch", "particle__count_scratch")):
+        rows, used = old[partner], old.pop(count)
+        rows[np.arange(rows.shape[1]) >= used[:, None]] = -1
+    for name in ("_max_overlap", "_slot_overflow", "_contact_count"):
+        old[f"particle_{name}"] = np.zeros(st.n)
+    resumed = FluidizedBed(params)
+    resumed.load_state_arrays(old)
+    assert np.array_equal(resumed.particles.contact_history_count, st.contact_history_count)
+    assert np.array_equal(resumed.particles._count_scratch, st._count_scratch)
+    assert resumed.particles.contacts() == st.contacts()
+    bed.step()
+    resumed.step()
+    assert np.array_equal(resumed.particles.position, bed.particles.position)

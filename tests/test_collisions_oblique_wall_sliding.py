@@ -7,7 +7,7 @@ rebounds the contact-point slip to -e times its value."""
 
 import numpy as np
 
-from solver.collisions import EMPTY_SLOT, WALL_FLOOR, PipeWalls
+from solver.collisions import WALL_FLOOR, PipeWalls
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 DRY = ParticleParameters(mass_model="dry", gravity=False)
@@ -21,7 +21,8 @@ def impact(tan_theta, v_n=1e-3, steps=40, record=None):
     for _ in range(steps):
         advance_particles(state, DRY, FLOOR, None)
         if record is not None:
-            record.append((state.contact_partner[0].copy(), state.contact_spring[0].copy()))
+            used = state.contact_history_count[0]
+            record.append((state.contact_partner[0, :used].copy(), state.contact_spring[0, :used].copy()))
     return state
 
 
@@ -49,12 +50,12 @@ def test_sticking_impact_reverses_contact_slip_through_the_spring_history():
     # tangential spring oscillation has the normal period: slip comes back reversed, ~ -e (5 %)
     assert abs(slip_after / (-0.97 * slip_before) - 1) < 0.05
     # during the contact the history slot is keyed by the floor and the spring is tangential
-    in_contact = [(p, s) for p, s in record if p[0] == WALL_FLOOR]
+    in_contact = [(p, s) for p, s in record if len(p) and p[0] == WALL_FLOOR]
     assert len(in_contact) >= 15
     assert all(abs(s[0, 2]) < 1e-15 for _, s in in_contact)
     assert max(abs(s[0, 0]) for _, s in in_contact) > 0
     # the contact has opened: the history is dropped
-    assert record[-1][0][0] == EMPTY_SLOT
+    assert len(record[-1][0]) == 0
 
 
 def test_sticking_impact_is_not_possible_without_history():

@@ -38,12 +38,11 @@ def test_relabelled_dem_bed_follows_the_same_trajectories():
     assert np.array_equal(ids, order)
     # the history moved with the beads: the same springs between the same pairs
     original = {(int(i), int(q)): state.contact_spring[i, s].copy()
-                for i in range(state.n) for s, q in enumerate(state.contact_partner[i]) if q != -1}
+                for i in range(state.n)
+                for s, q in enumerate(state.contact_partner[i, :state.contact_history_count[i]])}
     moved = {}
     for i in range(relabelled.n):
-        for s, q in enumerate(relabelled.contact_partner[i]):
-            if q == -1:
-                break
+        for s, q in enumerate(relabelled.contact_partner[i, :relabelled.contact_history_count[i]]):
             moved[(int(ids[i]), int(ids[q]) if q >= 0 else int(q))] = relabelled.contact_spring[i, s]
     assert moved.keys() == original.keys()
     assert all(np.array_equal(moved[k], original[k]) for k in original)
