@@ -33,7 +33,7 @@ numerics:
   collision: hybrid            # hybrid regularized, sigma 0.99: stable at tau_0 - 1/2 = 3e-5 (physics.md 7.2)
   hybrid_sigma: 0.99
   smagorinsky_constant: 0.1    # paper
-  dem_substeps: 4              # 47 sub-steps per pair contact; the bed agrees with 10 to 0.4 % (README)
+  dem_substeps: 2              # 26 sub-steps per pair contact; the bed agrees with 10 to 1 % (README)
   drag_form: superficial       # Di Felice form; the paper-literal form implies n ~ 3.6 (physics.md 4.1)
   precision: float64
   exclude_self_volume: false   # the paper keeps a bead's own volume in the hindrance it feels

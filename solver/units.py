@@ -89,6 +89,8 @@ INLET_PLANE = 1
 MAX_INLET_MACH = 0.1
 #: A contact must be resolved by at least this many DEM sub-steps (physics.md 6).
 MIN_SUBSTEPS_PER_CONTACT = 10
+#: Below this many a run is warned: single collisions miss the restitution by up to 1 %.
+WARN_SUBSTEPS_PER_CONTACT = 20
 #: Plain BGK is only allowed from this relaxation time on (physics.md 1.3).
 MIN_BGK_TAU = 0.55
 #: Largest solids volume fraction the beads may occupy in the pipe volume above the inlet.

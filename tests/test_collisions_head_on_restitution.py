@@ -81,3 +81,30 @@ def test_substep_count_controls_accuracy():
     e1, _, _ = collide_pair(p1)
     # N_sub = 1 is measurably worse than N_sub = 10 (physics.md 6 reports 0.9651)
     assert abs(e1 - 0.970) > 2e-3
+
+
+def wall_restitution(params, v0, gap, steps=60):
+    walls = PipeWalls(0.0, 0.0, 1e9, 0.0, 1e9)
+    state = ParticleState([[0.0, 0.0, params.radius + gap]], velocity=[[0, 0, -v0]])
+    for _ in range(steps):
+        advance_particles(state, params, walls, None)
+    return state.velocity[0, 2] / v0
+
+
+@pytest.mark.parametrize("mass_model", ["dry", "virtual"])
+@pytest.mark.parametrize("substeps", [2, 4])
+def test_restitution_error_of_few_substeps_averages_out_over_the_onset_phase(mass_model, substeps):
+    """What few sub-steps cost is a per-collision error set by where in a sub-step the contact
+    starts (the dashpot force switches on at touch), not a bias: over 16 onsets spread evenly
+    over one fluid step the mean e stays 0.970 +- 0.001 at N_sub = 2 (measured 0.9704, pair
+    and wall, dry and virtual mass; single onsets 0.9683 to 0.9736) and 4 (0.9703; 0.9698 to
+    0.9712). In a bed the onsets fall at random phases."""
+    params = ParticleParameters(gravity=False, dem_substeps=substeps, mass_model=mass_model)
+    v0 = 1e-3
+    onsets = 10 + np.arange(16) / 16  # approach times in fluid steps
+    pair = np.array([collide_pair(params, v0=v0, gap=2 * v0 * t)[0] for t in onsets])
+    wall = np.array([wall_restitution(params, v0, v0 * t) for t in onsets])
+    for e in (pair, wall):
+        assert abs(e.mean() - 0.970) <= 1e-3
+        assert np.abs(e - 0.970).max() <= (4e-3 if substeps == 2 else 1.5e-3)
+        assert e.max() - e.min() > 2e-4  # the onset phase does matter: the sweep is not degenerate

@@ -298,7 +298,7 @@ def test_papers_case_has_no_warnings():
     [
         ({"inlet": {"superficial_velocity": 0.28}}, "terminal velocity 0.2717"),
         ({"inlet": {"superficial_velocity": 0.22}}, "more than a third"),
-        ({"numerics": {"dem_substeps": 2}}, "25.9 sub-steps"),
+        ({"numerics": {"dem_substeps": 1}}, "12.9 sub-steps"),
         ({"numerics": {"precision": "float32"}, "fluid": {"kinematic_viscosity": 1e-7}}, "float32"),
     ],
 )
