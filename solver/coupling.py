@@ -255,6 +255,25 @@ def spread_reaction_force(nodes, weights, fluid_on_particle, phi, force):
 
 
 @njit(cache=True)
+def spread_reaction_momentum(nodes, weights, fluid_on_particle, momentum):
+    """Back-coupling as momentum (P3.1, P3.4): G_n = -sum_p W_np F_h,p, added to ``momentum``.
+
+    G_n = (1 - phi_n) F_n is what the interstitial fluid of node n receives, so this is
+    ``spread_reaction_force`` without its division by (1 - phi_n); ``momentum_to_force``
+    divides once, after the smoothing. Serial scatter (no write races)."""
+    size = momentum[0].size
+    flat = momentum.reshape(-1)
+    for p in range(nodes.shape[0]):
+        for a in range(8):
+            w = weights[p, a]
+            if w != 0.0:
+                n = nodes[p, a]
+                flat[n] -= w * fluid_on_particle[p, 0]
+                flat[size + n] -= w * fluid_on_particle[p, 1]
+                flat[2 * size + n] -= w * fluid_on_particle[p, 2]
+
+
+@njit(cache=True)
 def _step_index(idx, step, size, periodic):
     """idx + step on one axis: wrapped if periodic, -1 past the end of a closed axis."""
     n = np.int64(idx) + np.int64(step)
@@ -439,23 +458,10 @@ def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration,
 
 
 @njit(cache=True, parallel=True)
-def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
-    """Diffuse the back-coupling momentum over face neighbours, conserving it exactly.
-
-    The momentum a node receives is G_n = (1 - phi_n) F_n. Each fluid node exchanges a
-    ``share`` of the difference of G with each fluid face neighbour (one explicit diffusion
-    step, pairwise antisymmetric, so sum_n G_n and hence sum_n (1 - phi_n) F_n = -sum_p F_h
-    are unchanged), then F_n = G_n / (1 - phi_n). Without it, the renormalised weights next
-    to the staircase wall pile several beads' reaction onto single nodes (phi_n up to 0.7), and
-    that grid-scale force drove a growing local flow in dense beds (docs/coupling.md); the
-    diffusion-based smoothing of coupling fields is standard in CFD-DEM (Capecelatro &
-    Desjardins 2013, J. Comput. Phys. 238:1; Sun & Xiao 2015, J. Comput. Phys. 301:289)."""
+def fluid_momentum(force, phi, solid, out):
+    """G = (1 - phi) F on fluid nodes, 0 on solid ones (the momentum the interstitial fluid
+    of a node receives from the force density F)."""
     nc, nx, ny, nz = force.shape
-    # G = (1 - phi) F on fluid nodes and 0 on solid ones, so that a solid neighbour adds nothing
-    # to a node's sum below and only the count of open faces needs the mask. Written as
-    # G' = G (1 - share n_open) + share sum_open G_nb, this pass has no branch per face and
-    # component (paper grid, 1 thread: 2.8 ms against 4.4 for the face-by-face differences,
-    # the min of 30 interleaved calls; the results differ by 1e-15)
     for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
@@ -463,7 +469,31 @@ def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
                 if not solid[i, j, k]:
                     fluid_fraction = 1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION)
                 for c in range(nc):
-                    scratch[c, i, j, k] = force[c, i, j, k] * fluid_fraction
+                    out[c, i, j, k] = force[c, i, j, k] * fluid_fraction
+
+
+@njit(cache=True, parallel=True)
+def momentum_to_force(momentum, phi, solid, periodic, share, force):
+    """Diffuse the back-coupling momentum over face neighbours, conserving it exactly, and
+    return it as a force density: F_n = G'_n / (1 - phi_n), 0 on solid nodes.
+
+    ``momentum`` G must be zero on solid nodes (``spread_reaction_momentum`` with the weights
+    of the same mask gives that). Each fluid node exchanges a ``share`` of the difference of G
+    with each fluid face neighbour (one explicit diffusion step, pairwise antisymmetric, so
+    sum_n G_n and hence sum_n (1 - phi_n) F_n = -sum_p F_h are unchanged); ``share`` = 0 is the
+    plain division. Without the diffusion, the renormalised weights next to the staircase wall
+    pile several beads' reaction onto single nodes (phi_n up to 0.7), and that grid-scale force
+    drove a growing local flow in dense beds (docs/coupling.md); the diffusion-based smoothing
+    of coupling fields is standard in CFD-DEM (Capecelatro & Desjardins 2013, J. Comput. Phys.
+    238:1; Sun & Xiao 2015, J. Comput. Phys. 301:289).
+
+    Written as G' = G (1 - share n_open) + share sum_open G_nb: as G is 0 on solid nodes, a
+    solid neighbour adds nothing to the sum and only the count of open faces needs the mask,
+    so there is no branch per face and component (paper grid, 1 thread: 2.8 ms against 4.4
+    for the face-by-face differences, the min of 30 interleaved calls; the results differ by
+    1e-15). Spreading G and dividing once here, instead of spreading F and converting it to G
+    and back, saves a pass over the grid and a division per bead corner."""
+    nc, nx, ny, nz = momentum.shape
     for i in prange(nx):
         ip = _step_index(i, 1, nx, periodic[0])
         im = _step_index(i, -1, nx, periodic[0])
@@ -472,6 +502,8 @@ def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
             jm = _step_index(j, -1, ny, periodic[1])
             for k in range(nz):
                 if solid[i, j, k]:
+                    for c in range(nc):
+                        force[c, i, j, k] = 0.0
                     continue
                 kp = _step_index(k, 1, nz, periodic[2])
                 km = _step_index(k, -1, nz, periodic[2])
@@ -494,19 +526,26 @@ def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
                 for c in range(nc):
                     neighbours = 0.0
                     if ip >= 0:
-                        neighbours += scratch[c, ip, j, k]
+                        neighbours += momentum[c, ip, j, k]
                     if im >= 0:
-                        neighbours += scratch[c, im, j, k]
+                        neighbours += momentum[c, im, j, k]
                     if jp >= 0:
-                        neighbours += scratch[c, i, jp, k]
+                        neighbours += momentum[c, i, jp, k]
                     if jm >= 0:
-                        neighbours += scratch[c, i, jm, k]
+                        neighbours += momentum[c, i, jm, k]
                     if kp >= 0:
-                        neighbours += scratch[c, i, j, kp]
+                        neighbours += momentum[c, i, j, kp]
                     if km >= 0:
-                        neighbours += scratch[c, i, j, km]
-                    force[c, i, j, k] = (keep * scratch[c, i, j, k]
+                        neighbours += momentum[c, i, j, km]
+                    force[c, i, j, k] = (keep * momentum[c, i, j, k]
                                          + share * neighbours) * inv_fraction
+
+
+def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
+    """``momentum_to_force`` applied to a force density in place: F <- the smoothed F, through
+    G = (1 - phi) F in ``scratch``. Solid nodes end at 0."""
+    fluid_momentum(force, phi, solid, scratch)
+    momentum_to_force(scratch, phi, solid, periodic, share, force)
 
 
 @njit(cache=True, parallel=True)

@@ -848,6 +848,12 @@ class FluidSolver:
         return self._u[self._current]
 
     @property
+    def previous_velocity(self):
+        """The velocity one step before ``velocity``: the buffer the last step read for its
+        finite-difference strain (the next step overwrites it with the velocity it computes)."""
+        return self._u[1 - self._current]
+
+    @property
     def inlet_velocity(self):
         """(nx, ny) z velocity the inlet plane imposes at the current step (ramp included)."""
         return self._u_in * self._ramp_factor(self.time_step)

@@ -126,7 +126,8 @@ class FluidizedBed:
         self.coupling.update_weights(self.particles.position)
         self.coupling.deposit(self.volume)
         self.coupling.phi_previous[...] = self.coupling.phi
-        self.coupling.velocity_previous[...] = self.fluid.velocity
+        self.fluid.previous_velocity[...] = self.fluid.velocity
+        self.coupling.velocity_previous = self.fluid.previous_velocity
 
     # ------------------------------------------------------------------ one fluid step
     def step(self):
@@ -140,7 +141,7 @@ class FluidizedBed:
         return (("deposit", self._deposit), ("mass_source", self._mass_source),
                 ("fields", self._fields), ("interpolate", self._interpolate),
                 ("forces", self._forces), ("back_coupling", self._back_coupling),
-                ("fluid", self.fluid.step), ("dem", self._dem))
+                ("fluid", self._fluid), ("dem", self._dem))
 
     def _deposit(self):
         # (1) phi^n from x^n (the first step reuses the initial deposit)
@@ -221,14 +222,20 @@ class FluidizedBed:
                                 st.previous_acceleration, pp.fluid_density * pp.volume,
                                 self.stress_gradient_removed, self.added_mass_removed,
                                 self.reaction_buffer)
-        fl.force[...] = 0.0
-        coupling.spread_reaction_force(cp.nodes, cp.weights, self.reaction_buffer, cp.phi,
-                                       fl.force)
-        if self.coupling_smoothing > 0.0:
-            coupling.smooth_momentum_exchange(fl.force, cp.phi, cp.excluded, cp.periodic,
-                                              self.coupling_smoothing, cp.force_scratch)
-        # (7, early) keep u^n before the fluid step (5) replaces it: Du/Dt at the next step
-        cp.velocity_previous[...] = fl.velocity
+        # the reaction as momentum G = (1 - phi) F, smoothed (share 0: none), then divided by
+        # (1 - phi) once into the fluid's force density
+        cp.force_scratch[...] = 0.0
+        coupling.spread_reaction_momentum(cp.nodes, cp.weights, self.reaction_buffer,
+                                          cp.force_scratch)
+        coupling.momentum_to_force(cp.force_scratch, cp.phi, cp.excluded, cp.periodic,
+                                   self.coupling_smoothing, fl.force)
+
+    def _fluid(self):
+        # (5) collide, stream, boundaries. (7) u^n, which Du/Dt needs at the next step, is the
+        # velocity this step read for its finite-difference strain: the fluid keeps it in its
+        # second velocity buffer, so the coupling points there instead of copying it
+        self.fluid.step()
+        self.coupling.velocity_previous = self.fluid.previous_velocity
 
     def _dem(self):
         # (6) DEM sub-steps with the fluid forces frozen

@@ -152,7 +152,9 @@ def test_correlation_branches_and_limits():
 def test_correlations_follow_the_config():
     from solver.config import load_config
 
-    cfg = load_config({"particles": {"radius": 0.5e-3}, "pipe": {"diameter": 0.05}})
+    # half the radius: a contact lasts 4.6 fluid steps, so 2 DEM sub-steps would be refused
+    cfg = load_config({"particles": {"radius": 0.5e-3}, "pipe": {"diameter": 0.05},
+                       "numerics": {"dem_substeps": 4}})
     corr = richardson_zaki_correlations(cfg)
     assert corr["bed"]["particle_diameter"] == 1e-3
     assert corr["d_over_D"] == pytest.approx(0.02)

@@ -218,3 +218,42 @@ def test_smoothing_is_one_explicit_diffusion_step_of_the_fluid_momentum(pipe_cas
     coupling.smooth_momentum_exchange(force, work.phi, work.solid, work.periodic, share,
                                       np.empty_like(force))
     np.testing.assert_allclose(force, expected, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("share", [0.0, 0.1])
+def test_spreading_momentum_and_dividing_once_equals_spreading_the_force(pipe_case, share):
+    # the step's path (G = -sum W F_h, smoothed, / (1 - phi) once) against the reference path
+    # (F = -sum W F_h / (1 - phi), then G = (1 - phi) F, smoothed, / (1 - phi))
+    rng, solid, _, work, volume = pipe_case
+    work.deposit(volume * 30)
+    fluid_on_particle = rng.normal(size=(len(volume), 3))
+    reference = np.zeros((3,) + solid.shape)
+    coupling.spread_reaction_force(work.nodes, work.weights, fluid_on_particle, work.phi, reference)
+    coupling.smooth_momentum_exchange(reference, work.phi, work.solid, work.periodic, share,
+                                      np.empty_like(reference))
+    momentum = np.zeros_like(reference)
+    coupling.spread_reaction_momentum(work.nodes, work.weights, fluid_on_particle, momentum)
+    force = np.full_like(reference, np.nan)  # every node is written, solid ones with 0
+    coupling.momentum_to_force(momentum, work.phi, work.solid, work.periodic, share, force)
+    np.testing.assert_allclose(force, reference, rtol=0, atol=1e-14 * np.abs(reference).max())
+    assert np.all(force[:, solid] == 0.0)
+    fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    np.testing.assert_allclose((fluid_fraction[None] * force).reshape(3, -1).sum(axis=1),
+                               -fluid_on_particle.sum(axis=0), atol=1e-12 * len(volume))
+
+
+def test_the_coupling_sees_the_velocity_of_the_step_before():
+    # Du/Dt and the beads' two-step mean need u^(n-1): the coupling reads it from the fluid's
+    # second velocity buffer instead of a copy, which must hold exactly the velocity before
+    from conftest import tiny_bed_config
+
+    from solver.config import load_config
+    from solver.simulation import FluidizedBed
+
+    bed = FluidizedBed(load_config(tiny_bed_config()).lattice())
+    assert np.array_equal(bed.coupling.velocity_previous, bed.fluid.velocity)
+    for _ in range(5):
+        before = bed.fluid.velocity.copy()
+        bed.step()
+        assert np.array_equal(bed.coupling.velocity_previous, before)
+        assert not np.shares_memory(bed.coupling.velocity_previous, bed.fluid.velocity)
