@@ -386,10 +386,13 @@ def _difference_indices(idx, size, periodic):
 
 @njit(cache=True, parallel=True)
 def vorticity_and_material_acceleration(velocity, velocity_previous, solid, periodic,
-                                        vorticity, material_acceleration):
+                                        vorticity, material_acceleration, filter_weight=1.0):
     """Nodal w = curl u and Du/Dt = (u^n - u^(n-1)) + (u^n . grad) u^n by central differences (P3.5).
 
-    Solid nodes carry u = 0 (no-slip walls), so they enter the differences as they are."""
+    Solid nodes carry u = 0 (no-slip walls), so they enter the differences as they are.
+    ``filter_weight`` w < 1 makes ``material_acceleration`` an exponential average in time
+    instead: a <- a + w (Du/Dt - a), in this pass (no separate raw field)."""
+    relax = filter_weight != 1.0
     nx, ny, nz = solid.shape
     for i in prange(nx):
         iu, idn, sx = _difference_indices(i, nx, periodic[0])
@@ -418,12 +421,20 @@ def vorticity_and_material_acceleration(velocity, velocity_previous, solid, peri
                 dux_dx = sx * (velocity[0, iu, j, k] - velocity[0, idn, j, k])
                 duy_dy = sy * (velocity[1, i, ju, k] - velocity[1, i, jdn, k])
                 duz_dz = sz * (velocity[2, i, j, ku] - velocity[2, i, j, kdn])
-                material_acceleration[0, i, j, k] = (
-                    ux - velocity_previous[0, i, j, k] + ux * dux_dx + uy * dux_dy + uz * dux_dz)
-                material_acceleration[1, i, j, k] = (
-                    uy - velocity_previous[1, i, j, k] + ux * duy_dx + uy * duy_dy + uz * duy_dz)
-                material_acceleration[2, i, j, k] = (
-                    uz - velocity_previous[2, i, j, k] + ux * duz_dx + uy * duz_dy + uz * duz_dz)
+                ax = ux - velocity_previous[0, i, j, k] + ux * dux_dx + uy * dux_dy + uz * dux_dz
+                ay = uy - velocity_previous[1, i, j, k] + ux * duy_dx + uy * duy_dy + uz * duy_dz
+                az = uz - velocity_previous[2, i, j, k] + ux * duz_dx + uy * duz_dy + uz * duz_dz
+                if relax:
+                    material_acceleration[0, i, j, k] += filter_weight * (
+                        ax - material_acceleration[0, i, j, k])
+                    material_acceleration[1, i, j, k] += filter_weight * (
+                        ay - material_acceleration[1, i, j, k])
+                    material_acceleration[2, i, j, k] += filter_weight * (
+                        az - material_acceleration[2, i, j, k])
+                else:
+                    material_acceleration[0, i, j, k] = ax
+                    material_acceleration[1, i, j, k] = ay
+                    material_acceleration[2, i, j, k] = az
 
 
 @njit(cache=True, parallel=True)
@@ -548,16 +559,6 @@ def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
     momentum_to_force(scratch, phi, solid, periodic, share, force)
 
 
-@njit(cache=True, parallel=True)
-def relax_in_time(filtered, raw, weight):
-    """filtered <- filtered + weight (raw - filtered): an exponential moving average over about
-    1/weight steps, in place, on fields of any shape."""
-    flat_f = filtered.reshape(-1)
-    flat_r = raw.reshape(-1)
-    for n in prange(flat_f.size):
-        flat_f[n] += weight * (flat_r[n] - flat_f[n])
-
-
 class CouplingWorkspace:
     """Per-step scratch arrays of the coupling, allocated once (structure of arrays).
 
@@ -583,7 +584,6 @@ class CouplingWorkspace:
         self.phi = np.zeros(shape, dtype=np.float64)
         self.phi_previous = np.zeros(shape, dtype=np.float64)
         self.vorticity = np.zeros((3,) + shape, dtype=dtype)
-        self.material_acceleration = np.zeros((3,) + shape, dtype=dtype)
         self.material_acceleration_filtered = np.zeros((3,) + shape, dtype=dtype)
         self.force_scratch = np.zeros((3,) + shape, dtype=dtype)
         self.velocity_previous = np.zeros((3,) + shape, dtype=dtype)

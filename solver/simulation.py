@@ -171,22 +171,19 @@ class FluidizedBed:
                                     cp.periodic, cp.inlet_plane, fl.mass_source)
 
     def _fields(self):
-        # (3a) nodal curl u and Du/Dt
-        fl, cp = self.fluid, self.coupling
-        coupling.vorticity_and_material_acceleration(fl.velocity, cp.velocity_previous, cp.solid,
-                                                     cp.periodic, cp.vorticity,
-                                                     cp.material_acceleration)
+        # (3a) nodal curl u and Du/Dt.
         # Du/Dt from one-step differences is dominated by the period-2 (Nyquist) content of the
         # coupled velocity, which it doubles; fed to the beads through the added-mass and
         # stress-gradient terms and back through their drag, that mode was measured to grow
         # ~3 % per step near the wall of a dense bed. An exponential average over
         # ``acceleration_filter_steps`` steps (default 25 = 3.75 ms, against a bead response
         # time of ~370 steps) removes it; the beads still see every physical acceleration.
-        if self.acceleration_filter_steps > 1:
-            coupling.relax_in_time(cp.material_acceleration_filtered, cp.material_acceleration,
-                                   1.0 / self.acceleration_filter_steps)
-        else:
-            cp.material_acceleration_filtered[...] = cp.material_acceleration
+        # The average is taken in the same pass (no separate raw field).
+        fl, cp = self.fluid, self.coupling
+        weight = 1.0 / self.acceleration_filter_steps if self.acceleration_filter_steps > 1 else 1.0
+        coupling.vorticity_and_material_acceleration(fl.velocity, cp.velocity_previous, cp.solid,
+                                                     cp.periodic, cp.vorticity,
+                                                     cp.material_acceleration_filtered, weight)
 
     def _interpolate(self):
         # (3b) fluid quantities at the particle centres, same weights as the deposit (P3.5)
