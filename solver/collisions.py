@@ -416,7 +416,6 @@ def contact_forces_kernel(
     that found no free slot (their spring restarts from zero next time; should stay 0) and the
     active contacts (pairs counted from both sides, walls once)."""
     n = position.shape[0]
-    slots = partner_new.shape[1]
     contact_distance = 2.0 * radius
     contact_distance_sq = contact_distance * contact_distance
     nchunks = chunk_diagnostics.shape[0]
@@ -431,7 +430,7 @@ def contact_forces_kernel(
                 tangential_damping_pair, tangential_damping_wall, friction, dt, axis_x, axis_y,
                 wall_radius, z_floor, z_ceiling, neighbour_offsets, neighbours, partner_old,
                 spring_old, count_old, partner_new, spring_new, contact_force, contact_torque,
-                slots, contact_distance, contact_distance_sq)
+                contact_distance, contact_distance_sq)
             count_new[i] = used
             chunk_deepest = max(chunk_deepest, deepest)
             chunk_overflow += overflow
@@ -442,12 +441,30 @@ def contact_forces_kernel(
 
 
 @njit(cache=True, inline="always")
+def _keep_contact(i, partner, overlap, sp0, sp1, sp2, deepest, used, overflow, partner_new,
+                  spring_new):
+    """Record an active contact of particle i: its spring in the next free history slot (or
+    count it as an overflow), and the deepest overlap so far. Returns (deepest, used, overflow)."""
+    if overlap > deepest:
+        deepest = overlap
+    if used < partner_new.shape[1]:
+        partner_new[i, used] = partner
+        spring_new[i, used, 0] = sp0
+        spring_new[i, used, 1] = sp1
+        spring_new[i, used, 2] = sp2
+        used += 1
+    else:
+        overflow += 1
+    return deepest, used, overflow
+
+
+@njit(cache=True, inline="always")
 def _particle_contacts(
     i, position, velocity, angular_velocity, radius, normal_stiffness, normal_damping_pair,
     normal_damping_wall, tangential_stiffness, tangential_damping_pair, tangential_damping_wall,
     friction, dt, axis_x, axis_y, wall_radius, z_floor, z_ceiling, neighbour_offsets, neighbours,
     partner_old, spring_old, count_old, partner_new, spring_new, contact_force, contact_torque,
-    slots, contact_distance, contact_distance_sq,
+    contact_distance, contact_distance_sq,
 ):
     """Contact force and torque on particle i and its new history rows; returns (deepest
     overlap, contacts without a slot, slots used)."""
@@ -502,16 +519,8 @@ def _particle_contacts(
         tx += b0
         ty += b1
         tz += b2
-        if overlap > deepest:
-            deepest = overlap
-        if used < slots:
-            partner_new[i, used] = j
-            spring_new[i, used, 0] = sp0
-            spring_new[i, used, 1] = sp1
-            spring_new[i, used, 2] = sp2
-            used += 1
-        else:
-            overflow += 1
+        deepest, used, overflow = _keep_contact(i, j, overlap, sp0, sp1, sp2, deepest, used,
+                                                overflow, partner_new, spring_new)
     # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
     for wall in range(3):
         if wall == 0:
@@ -557,16 +566,8 @@ def _particle_contacts(
         tx += b0
         ty += b1
         tz += b2
-        if overlap > deepest:
-            deepest = overlap
-        if used < slots:
-            partner_new[i, used] = code
-            spring_new[i, used, 0] = sp0
-            spring_new[i, used, 1] = sp1
-            spring_new[i, used, 2] = sp2
-            used += 1
-        else:
-            overflow += 1
+        deepest, used, overflow = _keep_contact(i, code, overlap, sp0, sp1, sp2, deepest, used,
+                                                overflow, partner_new, spring_new)
     contact_force[i, 0] = fx
     contact_force[i, 1] = fy
     contact_force[i, 2] = fz

@@ -233,34 +233,13 @@ def interpolate_coupling_fields(velocity, velocity_previous, vorticity, accelera
 
 
 @njit(cache=True)
-def spread_reaction_force(nodes, weights, fluid_on_particle, phi, force):
-    """Back-coupling (P3.1, P3.4): F_n = -sum_p W_np F_h,p / (1 - phi_n), added to ``force``.
-
-    F_h is the force of the fluid on the particle; its reaction acts on the interstitial fluid, a
-    fraction (1 - phi_n) of the node's volume, hence the division. The (clipped) phi used here is
-    the same one the caller uses in any momentum check, so sum_n (1 - phi_n) F_n = -sum_p F_h
-    exactly. Serial scatter (no write races)."""
-    size = phi.size
-    flat_phi = phi.reshape(-1)
-    flat = force.reshape(-1)
-    for p in range(nodes.shape[0]):
-        for a in range(8):
-            w = weights[p, a]
-            if w != 0.0:
-                n = nodes[p, a]
-                scale = w / (1.0 - min(flat_phi[n], MAX_SOLIDS_FRACTION))
-                flat[n] -= scale * fluid_on_particle[p, 0]
-                flat[size + n] -= scale * fluid_on_particle[p, 1]
-                flat[2 * size + n] -= scale * fluid_on_particle[p, 2]
-
-
-@njit(cache=True)
 def spread_reaction_momentum(nodes, weights, fluid_on_particle, momentum):
     """Back-coupling as momentum (P3.1, P3.4): G_n = -sum_p W_np F_h,p, added to ``momentum``.
 
-    G_n = (1 - phi_n) F_n is what the interstitial fluid of node n receives, so this is
-    ``spread_reaction_force`` without its division by (1 - phi_n); ``momentum_to_force``
-    divides once, after the smoothing. Serial scatter (no write races)."""
+    F_h is the force of the fluid on the particle; its reaction acts on the interstitial fluid,
+    a fraction (1 - phi_n) of the node's volume, so the force density is F_n = G_n / (1 - phi_n)
+    (``momentum_to_force`` divides once, after the smoothing), and with the same clipped phi
+    sum_n (1 - phi_n) F_n = -sum_p F_h exactly. Serial scatter (no write races)."""
     size = momentum[0].size
     flat = momentum.reshape(-1)
     for p in range(nodes.shape[0]):

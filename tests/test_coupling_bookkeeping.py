@@ -74,14 +74,33 @@ def test_linear_field_is_interpolated_exactly_in_the_interior():
                                atol=1e-12)
 
 
+def reaction_force_reference(work, fluid_on_particle):
+    """F_n = -sum_p W_np F_h,p / (1 - phi_n) (P3.1, P3.4), written with NumPy."""
+    g = np.zeros((3, work.phi.size))
+    for d in range(3):
+        np.add.at(g[d], work.nodes.ravel(), -(work.weights * fluid_on_particle[:, d:d + 1]).ravel())
+    fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    return g.reshape((3,) + work.phi.shape) / fluid_fraction
+
+
+def reaction_force(work, fluid_on_particle, share=0.0):
+    """The step's path: spread G, smooth with ``share``, divide by (1 - phi)."""
+    momentum = np.zeros((3,) + work.phi.shape)
+    coupling.spread_reaction_momentum(work.nodes, work.weights, fluid_on_particle, momentum)
+    force = np.full_like(momentum, np.nan)  # every node is written, solid ones with 0
+    coupling.momentum_to_force(momentum, work.phi, work.solid, work.periodic, share, force)
+    return force
+
+
 def test_back_coupling_conserves_momentum(pipe_case):
     rng, _, _, work, volume = pipe_case
     # a dense cluster so that some nodes exceed the clipping threshold as well
     work.deposit(volume * 40)
     assert work.phi.max() > coupling.MAX_SOLIDS_FRACTION
     fluid_on_particle = rng.normal(size=(len(volume), 3))
-    force = np.zeros((3,) + work.phi.shape)
-    coupling.spread_reaction_force(work.nodes, work.weights, fluid_on_particle, work.phi, force)
+    force = reaction_force(work, fluid_on_particle)
+    np.testing.assert_allclose(force, reaction_force_reference(work, fluid_on_particle), rtol=0,
+                               atol=1e-14 * np.abs(force).max())
     fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
     fluid_momentum = (fluid_fraction[None] * force).reshape(3, -1).sum(axis=1)
     np.testing.assert_allclose(fluid_momentum, -fluid_on_particle.sum(axis=0), atol=1e-12 * len(volume))
@@ -155,11 +174,8 @@ def test_smoothing_the_exchange_keeps_the_momentum_balance_exact(pipe_case):
     rng, _, _, work, volume = pipe_case
     work.deposit(volume * 30)
     fluid_on_particle = rng.normal(size=(len(volume), 3))
-    force = np.zeros((3,) + work.phi.shape)
-    coupling.spread_reaction_force(work.nodes, work.weights, fluid_on_particle, work.phi, force)
-    peak = np.abs(force).max()
-    coupling.smooth_momentum_exchange(force, work.phi, work.solid, work.periodic, 0.1,
-                                      np.empty_like(force))
+    peak = np.abs(reaction_force(work, fluid_on_particle)).max()
+    force = reaction_force(work, fluid_on_particle, share=0.1)
     fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
     fluid_momentum = (fluid_fraction[None] * force).reshape(3, -1).sum(axis=1)
     np.testing.assert_allclose(fluid_momentum, -fluid_on_particle.sum(axis=0),
@@ -221,25 +237,18 @@ def test_smoothing_is_one_explicit_diffusion_step_of_the_fluid_momentum(pipe_cas
 
 
 @pytest.mark.parametrize("share", [0.0, 0.1])
-def test_spreading_momentum_and_dividing_once_equals_spreading_the_force(pipe_case, share):
-    # the step's path (G = -sum W F_h, smoothed, / (1 - phi) once) against the reference path
-    # (F = -sum W F_h / (1 - phi), then G = (1 - phi) F, smoothed, / (1 - phi))
+def test_spreading_momentum_and_dividing_once_equals_smoothing_the_force(pipe_case, share):
+    # the step's path (G = -sum W F_h, smoothed, / (1 - phi) once) against the force spread
+    # with NumPy, then smoothed in place (G = (1 - phi) F, smoothed, / (1 - phi))
     rng, solid, _, work, volume = pipe_case
     work.deposit(volume * 30)
     fluid_on_particle = rng.normal(size=(len(volume), 3))
-    reference = np.zeros((3,) + solid.shape)
-    coupling.spread_reaction_force(work.nodes, work.weights, fluid_on_particle, work.phi, reference)
+    reference = reaction_force_reference(work, fluid_on_particle)
     coupling.smooth_momentum_exchange(reference, work.phi, work.solid, work.periodic, share,
                                       np.empty_like(reference))
-    momentum = np.zeros_like(reference)
-    coupling.spread_reaction_momentum(work.nodes, work.weights, fluid_on_particle, momentum)
-    force = np.full_like(reference, np.nan)  # every node is written, solid ones with 0
-    coupling.momentum_to_force(momentum, work.phi, work.solid, work.periodic, share, force)
+    force = reaction_force(work, fluid_on_particle, share)
     np.testing.assert_allclose(force, reference, rtol=0, atol=1e-14 * np.abs(reference).max())
     assert np.all(force[:, solid] == 0.0)
-    fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
-    np.testing.assert_allclose((fluid_fraction[None] * force).reshape(3, -1).sum(axis=1),
-                               -fluid_on_particle.sum(axis=0), atol=1e-12 * len(volume))
 
 
 def test_the_coupling_sees_the_velocity_of_the_step_before():
