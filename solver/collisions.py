@@ -18,11 +18,14 @@ port can follow it one thread per particle:
 * Tangential history: fixed-capacity slots per particle, keyed by the partner id (walls have
   negative ids), with a dense per-particle count of the slots in use (int8; slots at or beyond
   the count hold stale values and are never read). Each side keeps its own copy of the pair's
-  spring, and the two copies stay exact negatives. The kernel reads the previous slots and writes
-  a fresh set, so a contact that opened is dropped simply by not being written (double
-  buffering: the caller swaps the two buffers). A particle without contacts writes only its
-  count byte: an end-of-row marker in the (N, 16) partner array instead dirtied one of its cache
-  lines per particle and call (0.28 of 2.1 ms per call for the paper bed, docs/performance.md).
+  spring, and the two copies stay exact negatives. The kernel copies a particle's slots in use
+  to a thread scratch and rewrites its row with the contacts that exist now, so a contact that
+  opened is dropped simply by not being written. Only the particle itself touches its row, so
+  this is race-free in place: a second history buffer swapped by the caller (the first design)
+  doubled the history's memory (46 MB for the paper bed, more than the L3) and the lines each
+  contact touches. A particle without contacts writes only its count byte: an end-of-row
+  marker in the (N, 16) partner array instead dirtied one of its cache lines per particle and
+  call (0.28 of 2.1 ms per call for the paper bed, docs/performance.md).
 * Diagnostics (deepest overlap, slot overflows, contact count) are reduced per thread chunk
   inside the kernel, not written per particle.
 """
@@ -246,10 +249,10 @@ def spring_dashpot_contact(
 
 
 @njit(cache=True, inline="always")
-def _find_spring(partner_old, spring_old, count_old, i, partner):
-    for s in range(count_old[i]):
-        if partner_old[i, s] == partner:
-            return spring_old[i, s, 0], spring_old[i, s, 1], spring_old[i, s, 2]
+def _find_spring(old_partner, old_spring, old_count, partner):
+    for s in range(old_count):
+        if old_partner[s] == partner:
+            return old_spring[s, 0], old_spring[s, 1], old_spring[s, 2]
     return 0.0, 0.0, 0.0
 
 
@@ -393,12 +396,9 @@ def contact_forces_kernel(
     z_ceiling,
     neighbour_offsets,
     neighbours,
-    partner_old,
-    spring_old,
-    count_old,
-    partner_new,
-    spring_new,
-    count_new,
+    partner,
+    spring,
+    count,
     contact_force,
     contact_torque,
     chunk_diagnostics,
@@ -407,10 +407,11 @@ def contact_forces_kernel(
 
     neighbour_offsets/neighbours: a Verlet list (``build_neighbour_list``) with cutoff 2 r + skin,
     valid while no particle has moved more than skin/2 since it was built (the caller checks).
-    partner_old/spring_old/count_old: the history written by the previous call (count_old[i]
-    slots in use in row i); partner_new/spring_new/count_new are filled with the contacts that
-    exist now (the caller swaps them afterwards). ``dt`` is the sub-step used to increment the
-    tangential springs (0 evaluates forces without advancing them).
+    partner/spring/count: the tangential history (count[i] slots in use in row i), rewritten in
+    place with the contacts that exist now. Only particle i reads or writes row i, so there is
+    no race: the kernel copies the row's slots in use to a scratch of its thread and rewrites
+    the row from there. ``dt`` is the sub-step used to increment the tangential springs (0
+    evaluates forces without advancing them).
     chunk_diagnostics (T, 3): the particles are split into T contiguous chunks (T = the number of
     threads, one chunk each); row c receives, over chunk c, the largest overlap, the contacts
     that found no free slot (their spring restarts from zero next time; should stay 0) and the
@@ -419,19 +420,28 @@ def contact_forces_kernel(
     contact_distance = 2.0 * radius
     contact_distance_sq = contact_distance * contact_distance
     nchunks = chunk_diagnostics.shape[0]
+    slots = partner.shape[1]
     for chunk in prange(nchunks):
         chunk_deepest = 0.0
         chunk_overflow = 0
         chunk_contacts = 0
+        old_partner = np.empty(slots, dtype=partner.dtype)
+        old_spring = np.empty((slots, 3))
         for i in range((chunk * n) // nchunks, ((chunk + 1) * n) // nchunks):
+            old_count = count[i]
+            for s in range(old_count):
+                old_partner[s] = partner[i, s]
+                old_spring[s, 0] = spring[i, s, 0]
+                old_spring[s, 1] = spring[i, s, 1]
+                old_spring[s, 2] = spring[i, s, 2]
             deepest, overflow, used = _particle_contacts(
                 i, position, velocity, angular_velocity, radius, normal_stiffness,
                 normal_damping_pair, normal_damping_wall, tangential_stiffness,
                 tangential_damping_pair, tangential_damping_wall, friction, dt, axis_x, axis_y,
-                wall_radius, z_floor, z_ceiling, neighbour_offsets, neighbours, partner_old,
-                spring_old, count_old, partner_new, spring_new, contact_force, contact_torque,
+                wall_radius, z_floor, z_ceiling, neighbour_offsets, neighbours, old_partner,
+                old_spring, old_count, partner, spring, contact_force, contact_torque,
                 contact_distance, contact_distance_sq)
-            count_new[i] = used
+            count[i] = used
             chunk_deepest = max(chunk_deepest, deepest)
             chunk_overflow += overflow
             chunk_contacts += used + overflow
@@ -463,11 +473,12 @@ def _particle_contacts(
     i, position, velocity, angular_velocity, radius, normal_stiffness, normal_damping_pair,
     normal_damping_wall, tangential_stiffness, tangential_damping_pair, tangential_damping_wall,
     friction, dt, axis_x, axis_y, wall_radius, z_floor, z_ceiling, neighbour_offsets, neighbours,
-    partner_old, spring_old, count_old, partner_new, spring_new, contact_force, contact_torque,
+    old_partner, old_spring, old_count, partner_new, spring_new, contact_force, contact_torque,
     contact_distance, contact_distance_sq,
 ):
-    """Contact force and torque on particle i and its new history rows; returns (deepest
-    overlap, contacts without a slot, slots used)."""
+    """Contact force and torque on particle i and its new history row (from the old row's
+    old_count slots in old_partner/old_spring); returns (deepest overlap, contacts without a
+    slot, slots used)."""
     xi0 = position[i, 0]
     xi1 = position[i, 1]
     xi2 = position[i, 2]
@@ -507,7 +518,7 @@ def _particle_contacts(
         vcx = (vi0 - velocity[j, 0]) + (sy * nz_ - sz * ny_)
         vcy = (vi1 - velocity[j, 1]) + (sz * nx_ - sx * nz_)
         vcz = (vi2 - velocity[j, 2]) + (sx * ny_ - sy * nx_)
-        sp0, sp1, sp2 = _find_spring(partner_old, spring_old, count_old, i, j)
+        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, old_count, j)
         a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
             nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
             normal_stiffness, normal_damping_pair, tangential_stiffness,
@@ -554,7 +565,7 @@ def _particle_contacts(
         vcx = vi0 + radius * (wi1 * nz_ - wi2 * ny_)
         vcy = vi1 + radius * (wi2 * nx_ - wi0 * nz_)
         vcz = vi2 + radius * (wi0 * ny_ - wi1 * nx_)
-        sp0, sp1, sp2 = _find_spring(partner_old, spring_old, count_old, i, code)
+        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, old_count, code)
         a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
             nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
             normal_stiffness, normal_damping_wall, tangential_stiffness,

@@ -211,10 +211,6 @@ class ParticleState:
         self.contact_partner = np.zeros((n, s), dtype=np.int64)
         self.contact_spring = np.zeros((n, s, 3))
         self.contact_history_count = np.zeros(n, dtype=collisions.HISTORY_COUNT_DTYPE)
-        # second history buffer (double buffering, see collisions.py)
-        self._partner_scratch = np.zeros((n, s), dtype=np.int64)
-        self._spring_scratch = np.zeros((n, s, 3))
-        self._count_scratch = np.zeros(n, dtype=collisions.HISTORY_COUNT_DTYPE)
         # Verlet neighbour list (collisions.build_neighbour_list), rebuilt on demand
         self.neighbour_offsets = np.zeros(n + 1, dtype=np.int64)
         self.neighbours = np.zeros(0, dtype=np.int64)
@@ -362,16 +358,10 @@ def _evaluate_contacts(state, params, walls, dt, chunk_diagnostics):
         state.contact_partner,
         state.contact_spring,
         state.contact_history_count,
-        state._partner_scratch,
-        state._spring_scratch,
-        state._count_scratch,
         state.contact_force,
         state.contact_torque,
         chunk_diagnostics,
     )
-    state.contact_partner, state._partner_scratch = state._partner_scratch, state.contact_partner
-    state.contact_spring, state._spring_scratch = state._spring_scratch, state.contact_spring
-    state.contact_history_count, state._count_scratch = state._count_scratch, state.contact_history_count
 
 
 def _force_array(name, value, n):

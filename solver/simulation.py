@@ -307,7 +307,6 @@ class FluidizedBed:
         if "particle_contact_history_count" not in s:
             # a checkpoint written before 2026-12-17: its history rows end at the first -1
             st.contact_history_count = collisions.history_count_from_terminated_rows(st.contact_partner)
-            st._count_scratch = collisions.history_count_from_terminated_rows(st._partner_scratch)
         cp.phi[...] = s["phi"]
         cp.phi_previous[...] = s["phi_previous"]
         cp.velocity_previous[...] = s["velocity_previous"]
@@ -315,9 +314,11 @@ class FluidizedBed:
         cp.update_weights(st.position)
 
 
-# per-particle contact diagnostics that checkpoints written before 2026-12-17 still hold (the
-# contact kernel now reduces them per thread chunk)
-_REMOVED_PARTICLE_ARRAYS = ("_max_overlap", "_slot_overflow", "_contact_count")
+# per-particle arrays that checkpoints written before 2026-12-17 still hold: contact
+# diagnostics (the contact kernel now reduces them per thread chunk) and the second history
+# buffer (the history is now rewritten in place)
+_REMOVED_PARTICLE_ARRAYS = ("_max_overlap", "_slot_overflow", "_contact_count",
+                            "_partner_scratch", "_spring_scratch", "_count_scratch")
 
 
 # ---------------------------------------------------------------------- watchdog

@@ -101,16 +101,16 @@ def test_checkpoint_of_the_terminated_history_format_loads_with_its_contacts():
     st = bed.particles
     assert len(st.contacts()) > 30
     old = {k: np.array(v, copy=True) for k, v in bed.state_arrays().items()}
-    for partner, count in (("particle_contact_partner", "particle_contact_history_count"),
-                           ("particle__partner_scratch", "particle__count_scratch")):
-        rows, used = old[partner], old.pop(count)
-        rows[np.arange(rows.shape[1]) >= used[:, None]] = -1
+    rows, used = old["particle_contact_partner"], old.pop("particle_contact_history_count")
+    rows[np.arange(rows.shape[1]) >= used[:, None]] = -1
+    # the second history buffer and the per-bead diagnostics of that format
+    old["particle__partner_scratch"] = rows.copy()
+    old["particle__spring_scratch"] = old["particle_contact_spring"].copy()
     for name in ("_max_overlap", "_slot_overflow", "_contact_count"):
         old[f"particle_{name}"] = np.zeros(st.n)
     resumed = FluidizedBed(params)
     resumed.load_state_arrays(old)
     assert np.array_equal(resumed.particles.contact_history_count, st.contact_history_count)
-    assert np.array_equal(resumed.particles._count_scratch, st._count_scratch)
     assert resumed.particles.contacts() == st.contacts()
     bed.step()
     resumed.step()
