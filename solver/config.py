@@ -710,7 +710,7 @@ def config_warnings(cfg: Config) -> list[str]:
       error averages out over the contact onsets: README, convergence study);
     - float32 resolves tau_0 - 1/2 to worse than 1 %.
     """
-    from . import analysis, units
+    from . import analysis, particles, units
 
     messages = []
     lp = units.lattice_parameters(cfg)
@@ -740,13 +740,11 @@ def config_warnings(cfg: Config) -> list[str]:
                     f"for n = 2.4) is more than a third of the {room:.3g} m above the inlet "
                     "(physics.md 7.4 asks for >= 3 H)"
                 )
-    # physics.md 6 asks for about 50; measured here (tests/test_collisions_head_on_restitution.py)
-    # the restitution error of fewer is a per-collision scatter with a zero mean: 0.9683-0.9736 at
-    # 26 sub-steps (dem_substeps 2), 0.964-0.980 at 13, so the warning is at the prudent 20
-    if lp.substeps_per_contact < units.WARN_SUBSTEPS_PER_CONTACT:
+    # physics.md 6 asks for about 50; the measured threshold is in solver.particles
+    if lp.substeps_per_contact < particles.WARN_STEPS_PER_CONTACT:
         messages.append(
             f"numerics.dem_substeps = {lp.dem_substeps}: {lp.substeps_per_contact:.3g} sub-steps per "
-            f"particle-pair contact (< {units.WARN_SUBSTEPS_PER_CONTACT}): single collisions miss the "
+            f"particle-pair contact (< {particles.WARN_STEPS_PER_CONTACT}): single collisions miss the "
             "restitution by up to 1 % (README, convergence study)"
         )
     if lp.dtype == np.float32:

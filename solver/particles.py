@@ -34,7 +34,9 @@ from .forces import DRAG_FORM_CODES
 
 logger = logging.getLogger(__name__)
 
-# physics.md 6: a contact must be resolved by at least 10 sub-steps (error), 20 is prudent (warning).
+# physics.md 6: a contact must be resolved by at least 10 sub-steps (error). Below 20 single
+# collisions miss the restitution by up to 1 % (tests/test_collisions_head_on_restitution.py:
+# 0.964-0.980 at 13 sub-steps, 0.9683-0.9736 at 26; the mean stays 0.970), hence the warning.
 MIN_STEPS_PER_CONTACT = 10
 WARN_STEPS_PER_CONTACT = 20
 # physics.md 6: overlaps above 5 % of the radius are logged.

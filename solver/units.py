@@ -34,6 +34,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .particles import MIN_STEPS_PER_CONTACT
+
 if TYPE_CHECKING:  # pragma: no cover
     from .config import Config
 
@@ -87,10 +89,9 @@ ADDED_MASS_COEFFICIENT = 0.5
 INLET_PLANE = 1
 #: Largest allowed lattice Mach number of the inlet peak velocity u_0 (physics.md 2, 10.18).
 MAX_INLET_MACH = 0.1
-#: A contact must be resolved by at least this many DEM sub-steps (physics.md 6).
-MIN_SUBSTEPS_PER_CONTACT = 10
-#: Below this many a run is warned: single collisions miss the restitution by up to 1 %.
-WARN_SUBSTEPS_PER_CONTACT = 20
+#: A contact must be resolved by at least this many DEM sub-steps (physics.md 6); the limit
+#: is the integrator's, kept in solver.particles with its warning threshold.
+MIN_SUBSTEPS_PER_CONTACT = MIN_STEPS_PER_CONTACT
 #: Plain BGK is only allowed from this relaxation time on (physics.md 1.3).
 MIN_BGK_TAU = 0.55
 #: Largest solids volume fraction the beads may occupy in the pipe volume above the inlet.
