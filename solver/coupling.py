@@ -565,7 +565,6 @@ class CouplingWorkspace:
         self.vorticity = np.zeros((3,) + shape, dtype=dtype)
         self.material_acceleration_filtered = np.zeros((3,) + shape, dtype=dtype)
         self.force_scratch = np.zeros((3,) + shape, dtype=dtype)
-        self.velocity_previous = np.zeros((3,) + shape, dtype=dtype)
 
     def update_weights(self, position: np.ndarray) -> None:
         orphans = trilinear_weights(position, self.excluded, self.periodic, self.nodes,

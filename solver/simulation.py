@@ -126,8 +126,9 @@ class FluidizedBed:
         self.coupling.update_weights(self.particles.position)
         self.coupling.deposit(self.volume)
         self.coupling.phi_previous[...] = self.coupling.phi
+        # u^(n-1) = u^n at the start (no spurious Du/Dt); from then on the fluid's second
+        # velocity buffer holds it: the velocity each step read for its finite-difference strain
         self.fluid.previous_velocity[...] = self.fluid.velocity
-        self.coupling.velocity_previous = self.fluid.previous_velocity
 
     # ------------------------------------------------------------------ one fluid step
     def step(self):
@@ -141,7 +142,7 @@ class FluidizedBed:
         return (("deposit", self._deposit), ("mass_source", self._mass_source),
                 ("fields", self._fields), ("interpolate", self._interpolate),
                 ("forces", self._forces), ("back_coupling", self._back_coupling),
-                ("fluid", self._fluid), ("dem", self._dem))
+                ("fluid", self.fluid.step), ("dem", self._dem))
 
     def _deposit(self):
         # (1) phi^n from x^n (the first step reuses the initial deposit)
@@ -181,7 +182,7 @@ class FluidizedBed:
         # The average is taken in the same pass (no separate raw field).
         fl, cp = self.fluid, self.coupling
         weight = 1.0 / self.acceleration_filter_steps if self.acceleration_filter_steps > 1 else 1.0
-        coupling.vorticity_and_material_acceleration(fl.velocity, cp.velocity_previous, cp.solid,
+        coupling.vorticity_and_material_acceleration(fl.velocity, fl.previous_velocity, cp.solid,
                                                      cp.periodic, cp.vorticity,
                                                      cp.material_acceleration_filtered, weight)
 
@@ -197,7 +198,7 @@ class FluidizedBed:
         # lags the physical velocity by half a step (75 us, against a bead response time of
         # ~55 ms).
         coupling.interpolate_coupling_fields(
-            fl.velocity, cp.velocity_previous, cp.vorticity, cp.material_acceleration_filtered,
+            fl.velocity, fl.previous_velocity, cp.vorticity, cp.material_acceleration_filtered,
             cp.phi, cp.nodes, cp.weights, self.volume, self.params.exclude_self_volume,
             self.u_p, self.vorticity_p, self.material_acceleration_p, self.phi_p,
             self.self_phi_p, self.mixture_phi_p)  # P3.2 switch: a bead does not hinder itself
@@ -226,13 +227,6 @@ class FluidizedBed:
                                           cp.force_scratch)
         coupling.momentum_to_force(cp.force_scratch, cp.phi, cp.excluded, cp.periodic,
                                    self.coupling_smoothing, fl.force)
-
-    def _fluid(self):
-        # (5) collide, stream, boundaries. (7) u^n, which Du/Dt needs at the next step, is the
-        # velocity this step read for its finite-difference strain: the fluid keeps it in its
-        # second velocity buffer, so the coupling points there instead of copying it
-        self.fluid.step()
-        self.coupling.velocity_previous = self.fluid.previous_velocity
 
     def _dem(self):
         # (6) DEM sub-steps with the fluid forces frozen
@@ -265,7 +259,7 @@ class FluidizedBed:
             "step_index": np.array(self.step_index),
             "fluid_time_step": np.array(fl.time_step),
             "fluid_f": fl._f[fl._current], "fluid_u": fl._u[fl._current],
-            "fluid_u_other": fl._u[1 - fl._current], "fluid_density": fl.density,
+            "fluid_u_other": fl.previous_velocity, "fluid_density": fl.density,
             "fluid_eddy_viscosity": fl.eddy_viscosity,
             # the last mass source: the next one reads it (the node's mass before the step)
             "fluid_mass_source": fl.mass_source,
@@ -275,7 +269,6 @@ class FluidizedBed:
             **{f"particle_{k}": np.asarray(v) for k, v in vars(st).items()
                if isinstance(v, (np.ndarray, bool, int, float))},
             "phi": cp.phi, "phi_previous": cp.phi_previous,
-            "velocity_previous": cp.velocity_previous,
             "material_acceleration_filtered": cp.material_acceleration_filtered,
         }
 
@@ -285,7 +278,7 @@ class FluidizedBed:
         fl.time_step = int(s["fluid_time_step"])
         fl._f[fl._current][...] = s["fluid_f"]
         fl._u[fl._current][...] = s["fluid_u"]
-        fl._u[1 - fl._current][...] = s["fluid_u_other"]
+        fl.previous_velocity[...] = s["fluid_u_other"]
         fl.density[...] = s["fluid_density"]
         fl.eddy_viscosity[...] = s["fluid_eddy_viscosity"]
         if "fluid_mass_source" in s:
@@ -309,7 +302,6 @@ class FluidizedBed:
             st.contact_history_count = collisions.history_count_from_terminated_rows(st.contact_partner)
         cp.phi[...] = s["phi"]
         cp.phi_previous[...] = s["phi_previous"]
-        cp.velocity_previous[...] = s["velocity_previous"]
         cp.material_acceleration_filtered[...] = s["material_acceleration_filtered"]
         cp.update_weights(st.position)
 

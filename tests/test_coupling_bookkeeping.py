@@ -254,15 +254,16 @@ def test_spreading_momentum_and_dividing_once_equals_smoothing_the_force(pipe_ca
 def test_the_coupling_sees_the_velocity_of_the_step_before():
     # Du/Dt and the beads' two-step mean need u^(n-1): the coupling reads it from the fluid's
     # second velocity buffer instead of a copy, which must hold exactly the velocity before
+    # (and, in a checkpoint, is restored with that buffer)
     from conftest import tiny_bed_config
 
     from solver.config import load_config
     from solver.simulation import FluidizedBed
 
     bed = FluidizedBed(load_config(tiny_bed_config()).lattice())
-    assert np.array_equal(bed.coupling.velocity_previous, bed.fluid.velocity)
+    assert np.array_equal(bed.fluid.previous_velocity, bed.fluid.velocity)
     for _ in range(5):
         before = bed.fluid.velocity.copy()
         bed.step()
-        assert np.array_equal(bed.coupling.velocity_previous, before)
-        assert not np.shares_memory(bed.coupling.velocity_previous, bed.fluid.velocity)
+        assert np.array_equal(bed.fluid.previous_velocity, before)
+        assert not np.shares_memory(bed.fluid.previous_velocity, bed.fluid.velocity)
