@@ -448,21 +448,6 @@ def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration,
 
 
 @njit(cache=True, parallel=True)
-def fluid_momentum(force, phi, solid, out):
-    """G = (1 - phi) F on fluid nodes, 0 on solid ones (the momentum the interstitial fluid
-    of a node receives from the force density F)."""
-    nc, nx, ny, nz = force.shape
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
-                fluid_fraction = 0.0
-                if not solid[i, j, k]:
-                    fluid_fraction = 1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION)
-                for c in range(nc):
-                    out[c, i, j, k] = force[c, i, j, k] * fluid_fraction
-
-
-@njit(cache=True, parallel=True)
 def momentum_to_force(momentum, phi, solid, periodic, share, force):
     """Diffuse the back-coupling momentum over face neighbours, conserving it exactly, and
     return it as a force density: F_n = G'_n / (1 - phi_n), 0 on solid nodes.
@@ -529,13 +514,6 @@ def momentum_to_force(momentum, phi, solid, periodic, share, force):
                         neighbours += momentum[c, i, j, km]
                     force[c, i, j, k] = (keep * momentum[c, i, j, k]
                                          + share * neighbours) * inv_fraction
-
-
-def smooth_momentum_exchange(force, phi, solid, periodic, share, scratch):
-    """``momentum_to_force`` applied to a force density in place: F <- the smoothed F, through
-    G = (1 - phi) F in ``scratch``. Solid nodes end at 0."""
-    fluid_momentum(force, phi, solid, scratch)
-    momentum_to_force(scratch, phi, solid, periodic, share, force)
 
 
 class CouplingWorkspace:

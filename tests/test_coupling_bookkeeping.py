@@ -209,17 +209,9 @@ def test_fused_interpolation_equals_the_field_by_field_gathers(pipe_case, exclud
     assert (outs[3] < phi_p).all() == exclude_self
 
 
-def test_smoothing_is_one_explicit_diffusion_step_of_the_fluid_momentum(pipe_case):
-    # the stencil written out with NumPy: G = (1 - phi) F; G' = G + s sum_faces (G_nb - G) over
-    # fluid neighbours inside the box; F' = G' / (1 - phi), zero on solid nodes
-    rng, solid, _, work, volume = pipe_case
-    work.deposit(volume * 30)
-    force = rng.normal(size=(3,) + solid.shape)
-    force[:, solid] = 0.0
-    share = 0.1
-    fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
-    g = force * fraction
-    fluid = ~solid
+def smoothed_momentum_reference(g, fluid, share):
+    """The stencil written out with NumPy: G' = G + s sum_faces (G_nb - G) over fluid
+    neighbours inside the box (closed, no wrap)."""
     new = g.copy()
     for axis in range(3):
         for step in (-1, 1):
@@ -230,22 +222,35 @@ def test_smoothing_is_one_explicit_diffusion_step_of_the_fluid_momentum(pipe_cas
             nb_fluid[tuple(edge)] = False  # closed box: no wrap
             open_face = fluid & nb_fluid
             new += share * np.where(open_face, nb_g - g, 0.0)
-    expected = np.where(fluid, new / fraction, force)
-    coupling.smooth_momentum_exchange(force, work.phi, work.solid, work.periodic, share,
-                                      np.empty_like(force))
-    np.testing.assert_allclose(force, expected, rtol=0, atol=1e-13)
+    return new
+
+
+def test_smoothing_is_one_explicit_diffusion_step_of_the_fluid_momentum(pipe_case):
+    # G = (1 - phi) F, smoothed by the NumPy stencil; F' = G' / (1 - phi), zero on solid nodes
+    rng, solid, _, work, volume = pipe_case
+    work.deposit(volume * 30)
+    force = rng.normal(size=(3,) + solid.shape)
+    force[:, solid] = 0.0
+    share = 0.1
+    fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    g = force * fraction
+    fluid = ~solid
+    expected = np.where(fluid, smoothed_momentum_reference(g, fluid, share) / fraction, force)
+    out = np.full_like(force, np.nan)
+    coupling.momentum_to_force(g, work.phi, work.solid, work.periodic, share, out)
+    np.testing.assert_allclose(out, expected, rtol=0, atol=1e-13)
 
 
 @pytest.mark.parametrize("share", [0.0, 0.1])
 def test_spreading_momentum_and_dividing_once_equals_smoothing_the_force(pipe_case, share):
     # the step's path (G = -sum W F_h, smoothed, / (1 - phi) once) against the force spread
-    # with NumPy, then smoothed in place (G = (1 - phi) F, smoothed, / (1 - phi))
+    # with NumPy, converted to G = (1 - phi) F, smoothed by the NumPy stencil and divided back
     rng, solid, _, work, volume = pipe_case
     work.deposit(volume * 30)
     fluid_on_particle = rng.normal(size=(len(volume), 3))
-    reference = reaction_force_reference(work, fluid_on_particle)
-    coupling.smooth_momentum_exchange(reference, work.phi, work.solid, work.periodic, share,
-                                      np.empty_like(reference))
+    fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    g = reaction_force_reference(work, fluid_on_particle) * fraction
+    reference = np.where(~solid, smoothed_momentum_reference(g, ~solid, share) / fraction, 0.0)
     force = reaction_force(work, fluid_on_particle, share)
     np.testing.assert_allclose(force, reference, rtol=0, atol=1e-14 * np.abs(reference).max())
     assert np.all(force[:, solid] == 0.0)
