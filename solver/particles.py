@@ -239,8 +239,7 @@ class ParticleState:
     def n(self):
         return self.position.shape[0]
 
-    # per-particle arrays that carry state from one step to the next (reorder permutes them;
-    # the contact scratch buffers are rewritten at every evaluation)
+    # per-particle arrays that carry state from one step to the next (reorder permutes them)
     _PER_PARTICLE = ("position", "velocity", "angular_velocity", "previous_acceleration",
                      "contact_force", "contact_torque", "contact_partner", "contact_spring",
                      "contact_history_count", "neighbour_reference", "particle_id")
