@@ -78,10 +78,29 @@ def drag_coefficient_times_slip(slip_speed, radius, viscosity):
     """C_D(Re) |du| with Re = 2 r_p |du|/nu, written as 12 nu/r_p (1 + ...) so that a particle at
     rest relative to the fluid (Re = 0) needs no division by Re (physics.md 4.1)."""
     reynolds = 2.0 * radius * slip_speed / viscosity
+    return _drag_coefficient_times_slip_of_log(slip_speed, reynolds, _log_or_minus_infinity(reynolds),
+                                               radius, viscosity)
+
+
+@njit(cache=True, inline="always")
+def _log_or_minus_infinity(x):
+    """ln x for x > 0, -inf for x = 0 (a bead at rest relative to the fluid: every closure below
+    takes its Re -> 0 limit from it)."""
+    if x > 0.0:
+        return math.log(x)
+    return -math.inf
+
+
+@njit(cache=True, inline="always")
+def _drag_coefficient_times_slip_of_log(slip_speed, reynolds, log_reynolds, radius, viscosity):
+    """``drag_coefficient_times_slip`` given Re and ln Re: the force kernel takes one logarithm
+    of Re_p per bead and shares it between the drag, its hindrance and the rotation lift. The
+    logarithms and exponentials are most of the kernel's time (measured: 9.7 ms for the paper
+    bed, 3.8 with them replaced by arithmetic)."""
     if reynolds < STOKES_REGIME_END:
         return 12.0 * viscosity / radius
     if reynolds < NEWTON_REGIME_START:
-        return 12.0 * viscosity / radius * (1.0 + 0.15 * _power(reynolds, 0.687))
+        return 12.0 * viscosity / radius * (1.0 + 0.15 * math.exp(0.687 * log_reynolds))
     return NEWTON_DRAG_COEFFICIENT * slip_speed
 
 
@@ -91,7 +110,13 @@ def hindrance_exponent(reynolds):
     form (the paper's eq. 6 lacks the square: physics.md 11.2). Re -> 0 gives 3.7."""
     if reynolds <= 0.0:
         return 3.7
-    a = 1.5 - math.log(reynolds) * _INVERSE_LN10
+    return _hindrance_exponent_of_log(math.log(reynolds))
+
+
+@njit(cache=True, inline="always")
+def _hindrance_exponent_of_log(log_reynolds):
+    """``hindrance_exponent`` given ln Re (-inf for Re = 0 gives the limit 3.7)."""
+    a = 1.5 - log_reynolds * _INVERSE_LN10
     return 3.7 - 0.65 * math.exp(-0.5 * a * a)
 
 
@@ -106,18 +131,32 @@ def drag_factor_per_volume(slip_speed, solids_fraction, radius, viscosity, fluid
     - mixed: K = 3/(8 r) rho_f [C_D |du|](du) eps^(2-beta(Re_p)).
     """
     porosity = 1.0 - solids_fraction
+    reynolds = 2.0 * radius * slip_speed / viscosity
+    return _drag_factor_of_logs(slip_speed, porosity, math.log(porosity), reynolds,
+                                _log_or_minus_infinity(reynolds), radius, viscosity,
+                                fluid_density, drag_form)
+
+
+@njit(cache=True, inline="always")
+def _drag_factor_of_logs(slip_speed, porosity, log_porosity, reynolds, log_reynolds, radius,
+                         viscosity, fluid_density, drag_form):
+    """``drag_factor_per_volume`` given eps, ln eps, the interstitial Re_p and ln Re_p. The
+    superficial Reynolds number's logarithm is ln eps + ln Re_p, and eps^x is exp(x ln eps),
+    so the drag needs no logarithm of its own."""
     prefactor = 3.0 / (8.0 * radius) * fluid_density
     if drag_form == DRAG_FORM_SUPERFICIAL_DI_FELICE:
-        superficial_slip = porosity * slip_speed
-        reynolds = 2.0 * radius * superficial_slip / viscosity
-        beta = hindrance_exponent(reynolds)
-        return prefactor * drag_coefficient_times_slip(superficial_slip, radius, viscosity) * _power(porosity, 1.0 - beta)
-    reynolds = 2.0 * radius * slip_speed / viscosity
-    beta = hindrance_exponent(reynolds)
-    cd_slip = drag_coefficient_times_slip(slip_speed, radius, viscosity)
+        superficial_reynolds = porosity * reynolds
+        log_superficial_reynolds = log_porosity + log_reynolds
+        beta = _hindrance_exponent_of_log(log_superficial_reynolds)
+        cd_slip = _drag_coefficient_times_slip_of_log(porosity * slip_speed, superficial_reynolds,
+                                                      log_superficial_reynolds, radius, viscosity)
+        return prefactor * cd_slip * math.exp((1.0 - beta) * log_porosity)
+    beta = _hindrance_exponent_of_log(log_reynolds)
+    cd_slip = _drag_coefficient_times_slip_of_log(slip_speed, reynolds, log_reynolds, radius,
+                                                  viscosity)
     if drag_form == DRAG_FORM_PAPER_LITERAL:
-        return prefactor * cd_slip * _power(porosity, -beta)
-    return prefactor * cd_slip * _power(porosity, 2.0 - beta)
+        return prefactor * cd_slip * math.exp(-beta * log_porosity)
+    return prefactor * cd_slip * math.exp((2.0 - beta) * log_porosity)
 
 
 @njit(cache=True)
@@ -143,8 +182,16 @@ def saffman_mei_lift_coefficient(particle_reynolds, shear_reynolds):
 def oesterle_bui_dinh_lift_coefficient(particle_reynolds, rotation_reynolds):
     """C_LR = 0.45 + (Re_R/Re_p - 0.45) exp(-0.05684 Re_R^0.4 Re_p^0.3), Oesterle & Bui Dinh (1998)
     as in Sommerfeld (2000); tends to the Rubinow-Keller value Re_R/Re_p as Re -> 0 (physics.md 4.3)."""
+    return _oesterle_bui_dinh_of_logs(particle_reynolds, rotation_reynolds,
+                                      math.log(particle_reynolds), math.log(rotation_reynolds))
+
+
+@njit(cache=True, inline="always")
+def _oesterle_bui_dinh_of_logs(particle_reynolds, rotation_reynolds, log_particle_reynolds,
+                               log_rotation_reynolds):
+    """``oesterle_bui_dinh_lift_coefficient`` given ln Re_p (shared with the drag) and ln Re_R."""
     return 0.45 + (rotation_reynolds / particle_reynolds - 0.45) * math.exp(
-        -0.05684 * math.exp(0.4 * math.log(rotation_reynolds) + 0.3 * math.log(particle_reynolds))
+        -0.05684 * math.exp(0.4 * log_rotation_reynolds + 0.3 * log_particle_reynolds)
     )
 
 
@@ -246,12 +293,17 @@ def fluid_particle_forces_kernel(
         fx = 0.0
         fy = 0.0
         fz = 0.0
+        # one logarithm of Re_p and one of eps per bead, shared by the closures
+        particle_reynolds = diameter * slip / viscosity
+        log_particle_reynolds = _log_or_minus_infinity(particle_reynolds)
         if use_drag:
-            k = drag_factor_per_volume(slip, phi, radius, viscosity, fluid_density, drag_form)
+            porosity = 1.0 - phi
+            k = _drag_factor_of_logs(slip, porosity, math.log(porosity), particle_reynolds,
+                                     log_particle_reynolds, radius, viscosity, fluid_density,
+                                     drag_form)
             fx += k * dux
             fy += k * duy
             fz += k * duz
-        particle_reynolds = diameter * slip / viscosity
         if use_shear_lift:
             vorticity = math.sqrt(wx * wx + wy * wy + wz * wz)
             if slip > 0.0 and vorticity > 0.0:
@@ -265,7 +317,8 @@ def fluid_particle_forces_kernel(
                 rotation_reynolds = diameter * diameter * rotation / viscosity
                 c = (
                     lift_rotation_prefactor
-                    * oesterle_bui_dinh_lift_coefficient(particle_reynolds, rotation_reynolds)
+                    * _oesterle_bui_dinh_of_logs(particle_reynolds, rotation_reynolds,
+                                                 log_particle_reynolds, math.log(rotation_reynolds))
                     * slip
                     / rotation
                 )
