@@ -288,7 +288,7 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, in
     Measured (issue 4): the central difference of phi at the node with its own velocity (the
     first implementation) lost 3.7 % of the superficial velocity across the bed's one-cell-sharp
     bottom front (verification/bed_momentum_balance.py); this form gives +1.7 %, and keeps
-    the slab of physics.md test 8 to a fluid-volume drift of 7e-5 in 1e4 steps. Two forms
+    the slab of physics.md test 8 to a fluid-volume drift of 8e-5 in 1e4 steps. Two forms
     with smaller bed errors were rejected: the exact one, from the streamed populations
     themselves (volume conserved to 1e-13), blew up in the paper's settling bed at step 650,
     its source feeding on the populations' grid-scale noise; a log-difference form
@@ -297,7 +297,17 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, in
     Walls carry no face flux. ``inlet_plane`` k_in >= 0 (the inlet forcing plane, physics.md
     7.2; -1 for none): no source on k <= k_in, where the forcing pins the velocity and mass
     injected there leaked out through the inlet layer (measured: inlet flux 0.947 U); the face
-    k_in + 1/2 gives its whole exchange to the node above, so the sum is kept.
+    k_in + 1/2 gives its whole exchange to the node above, so the sum is kept. That face's
+    flux is the forcing plane's own rho u_in, the superficial inflow through the screen (the
+    plane holds no beads), not the mean with the node above: the mean counted that node's
+    interstitial velocity, so a bed resting on the screen got a source that grew with the
+    fluid's velocity in its bottom layer. Measured 2026-12-17: with the mean, the paper's bed
+    at 6 cm/s went unstable at step 1950 (an oscillation across the forcing plane, growing
+    about 1.5 times per 50 steps under the packed bed, phi ~ 0.6 on the screen), and a
+    4000-bead bed in the 4 cm pipe carried 1.09 U above it at 6 cm/s and 1.21 U packed at
+    2.5 cm/s; with the plane's flux the paper bed stays within 0.3 % of rho_0 and the small bed
+    carries 0.988 U and 0.956 U (at 15.25 cm/s: 1.007 U against 1.018). Giving the face only
+    its half (no transfer) lost a quarter of the flux, 0.73-0.77 U, with either flux.
     """
     nx, ny, nz = phi.shape
     for pi in prange(nx):
@@ -330,9 +340,14 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, in
                         if solid[ni, nj, nk]:
                             continue
                         share = 0.5
-                        if axis == 2 and step == -1 and k == inlet_plane + 1:
-                            share = 1.0  # the forcing plane's half comes here
-                        flux = _face_mass_flux(density, velocity, axis, ni, nj, nk, rho_u)
+                        if (inlet_plane >= 0 and axis == 2 and step == -1
+                                and k == inlet_plane + 1):
+                            # the face above the forcing plane: its whole exchange comes here,
+                            # carried by the plane's own rho u_in (see the docstring)
+                            share = 1.0
+                            flux = density[ni, nj, nk] * velocity[axis, ni, nj, nk]
+                        else:
+                            flux = _face_mass_flux(density, velocity, axis, ni, nj, nk, rho_u)
                         # (phi downstream - phi upstream) along +axis across this face
                         jump = (phi[ni, nj, nk] - own) if step == 1 else (own - phi[ni, nj, nk])
                         exchange += share * flux * jump

@@ -19,13 +19,15 @@ import numpy as np
 from solver.simulation import run
 
 
-def momentum_balance_config(scale=1.0, exclude_self_volume=False):
-    """1500 beads, 4 cm pipe (10.3 cells), 12 cm tall, 15.25 cm/s; averages over the second
-    half of ``1.05 * scale`` s. ``exclude_self_volume``: the P3.2 switch."""
+def momentum_balance_config(scale=1.0, exclude_self_volume=False, velocity=0.1525, count=1500,
+                            ramp_time=0.1):
+    """1500 beads, 4 cm pipe (10.3 cells), 12 cm tall, 15.25 cm/s; averages over the last 4/7
+    of ``1.05 * scale`` s. ``exclude_self_volume``: the P3.2 switch. ``velocity`` (m/s),
+    ``count`` and ``ramp_time`` (s) change the bed (the dense case: 4000 beads at 6 cm/s)."""
     duration = 1.05 * scale
-    return {"particles": {"count": 1500}, "pipe": {"diameter": 0.04, "height": 0.12},
+    return {"particles": {"count": int(count)}, "pipe": {"diameter": 0.04, "height": 0.12},
             "numerics": {"exclude_self_volume": bool(exclude_self_volume)},
-            "inlet": {"superficial_velocity": 0.1525, "ramp_time": 0.1},
+            "inlet": {"superficial_velocity": float(velocity), "ramp_time": float(ramp_time)},
             "run": {"duration": duration, "averaging_start": round(duration * 3 / 7, 6),
                     "sample_interval": 0.0075, "snapshot_times": [], "seed": 7, "threads": 1}}
 
@@ -57,9 +59,13 @@ def main(argv=None):
     parser.add_argument("--steps-scale", type=float, default=1.0)
     parser.add_argument("--exclude-self-volume", action="store_true",
                         help="a bead's own volume left out of the phi that hinders its drag")
+    parser.add_argument("--velocity", type=float, default=0.1525, help="inlet velocity, m/s")
+    parser.add_argument("--count", type=int, default=1500, help="beads")
+    parser.add_argument("--ramp-time", type=float, default=0.1, help="inlet ramp, s")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
-    ds = run(momentum_balance_config(args.steps_scale, args.exclude_self_volume))
+    ds = run(momentum_balance_config(args.steps_scale, args.exclude_self_volume, args.velocity,
+                                     args.count, args.ramp_time))
     figures = balance_figures(ds)
     for name, value in figures.items():
         print(f"{name:28s} {value:.4f}")
