@@ -35,7 +35,7 @@ def test_pressure_drop_carries_the_buoyant_weight(bed):
 
 def test_inlet_delivers_the_superficial_velocity_through_the_bed(bed):
     # the fluid volume is conserved: what enters below the bed leaves above it, to the 2.5 %
-    # that the face-flux form of f_phi allows (coupling.volume_mass_source: measured +1.8 %;
+    # that the face-flux form of f_phi allows (coupling.volume_mass_source: measured +0.7 %;
     # the streamed-population form that is exact blew up in the paper's settling bed), and
     # the node-level superficial velocity inside the bed is U to 2 %
     _, f = bed
