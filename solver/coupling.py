@@ -189,41 +189,53 @@ def interpolate_vector(field, nodes, weights, out):
 
 
 @njit(cache=True, parallel=True)
-def interpolate_coupling_fields(velocity, velocity_previous, vorticity, acceleration, phi, nodes,
-                                weights, volume, exclude_self, u_out, vorticity_out,
-                                acceleration_out, phi_out, self_phi_out, mixture_phi_out):
-    """Everything a bead feels, gathered in one kernel (P3.5).
+def interpolate_coupling_fields(node_fields, nodes, weights, volume, exclude_self, u_out,
+                                vorticity_out, acceleration_out, phi_out, self_phi_out,
+                                mixture_phi_out):
+    """Everything a bead feels, gathered in one kernel from the per-node records that
+    ``vorticity_and_material_acceleration`` writes (P3.5).
 
     u_out = the mean of the last two fluid velocities (see FluidizedBed._interpolate for why),
     vorticity_out, acceleration_out: the vector fields, phi_out: the solids fraction; each is
-    sum_a W_a field[node_a], exactly what ``interpolate_vector``/``interpolate_scalar`` give
-    field by field. self_phi_out = V_p sum_a W_a^2, the bead's own share of phi_p
+    sum_a W_a field[node_a], what ``interpolate_vector``/``interpolate_scalar`` give field by
+    field. self_phi_out = V_p sum_a W_a^2, the bead's own share of phi_p
     (``self_volume_fraction``); with ``exclude_self`` it is taken off phi_out (floored at 0).
-    mixture_phi_out is the whole phi_p either way (the mixture density includes the bead).
-    One kernel needs no grid-sized mean velocity field, and a bead's indices and weights stay
-    in cache for all five gathers (measured no faster than five kernels, 6.8 ms against 6.6)."""
-    size = phi.size
-    flat_u = velocity.reshape(-1)
-    flat_u_old = velocity_previous.reshape(-1)
-    flat_w = vorticity.reshape(-1)
-    flat_a = acceleration.reshape(-1)
-    flat_phi = phi.reshape(-1)
+    mixture_phi_out is the whole phi_p either way (the mixture density includes the bead)."""
     for p in prange(nodes.shape[0]):
-        u0, u1, u2 = _vector_at(flat_u, size, nodes, weights, p)
-        o0, o1, o2 = _vector_at(flat_u_old, size, nodes, weights, p)
-        u_out[p, 0] = 0.5 * (u0 + o0)
-        u_out[p, 1] = 0.5 * (u1 + o1)
-        u_out[p, 2] = 0.5 * (u2 + o2)
-        vorticity_out[p, 0], vorticity_out[p, 1], vorticity_out[p, 2] = _vector_at(
-            flat_w, size, nodes, weights, p)
-        acceleration_out[p, 0], acceleration_out[p, 1], acceleration_out[p, 2] = _vector_at(
-            flat_a, size, nodes, weights, p)
+        u0 = 0.0
+        u1 = 0.0
+        u2 = 0.0
+        w0 = 0.0
+        w1 = 0.0
+        w2 = 0.0
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
         f = 0.0
         own = 0.0
         for c in range(8):
             wt = weights[p, c]
-            f += wt * flat_phi[nodes[p, c]]
+            n = nodes[p, c]
+            u0 += wt * node_fields[n, NODE_MEAN_VELOCITY]
+            u1 += wt * node_fields[n, NODE_MEAN_VELOCITY + 1]
+            u2 += wt * node_fields[n, NODE_MEAN_VELOCITY + 2]
+            w0 += wt * node_fields[n, NODE_VORTICITY]
+            w1 += wt * node_fields[n, NODE_VORTICITY + 1]
+            w2 += wt * node_fields[n, NODE_VORTICITY + 2]
+            a0 += wt * node_fields[n, NODE_MATERIAL_ACCELERATION]
+            a1 += wt * node_fields[n, NODE_MATERIAL_ACCELERATION + 1]
+            a2 += wt * node_fields[n, NODE_MATERIAL_ACCELERATION + 2]
+            f += wt * node_fields[n, NODE_SOLIDS_FRACTION]
             own += wt * wt
+        u_out[p, 0] = u0
+        u_out[p, 1] = u1
+        u_out[p, 2] = u2
+        vorticity_out[p, 0] = w0
+        vorticity_out[p, 1] = w1
+        vorticity_out[p, 2] = w2
+        acceleration_out[p, 0] = a0
+        acceleration_out[p, 1] = a1
+        acceleration_out[p, 2] = a2
         own *= volume[p]
         self_phi_out[p] = own
         mixture_phi_out[p] = f
@@ -378,14 +390,29 @@ def _difference_indices(idx, size, periodic):
     return up, down, scale
 
 
+# the per-node record a bead gathers (``CouplingWorkspace.node_fields``): the mean of the last
+# two velocities, the vorticity, the filtered Du/Dt and phi, contiguous per node
+NODE_FIELDS = 10
+NODE_MEAN_VELOCITY = 0
+NODE_VORTICITY = 3
+NODE_MATERIAL_ACCELERATION = 6
+NODE_SOLIDS_FRACTION = 9
+
+
 @njit(cache=True, parallel=True)
-def vorticity_and_material_acceleration(velocity, velocity_previous, solid, periodic,
-                                        vorticity, material_acceleration, filter_weight=1.0):
-    """Nodal w = curl u and Du/Dt = (u^n - u^(n-1)) + (u^n . grad) u^n by central differences (P3.5).
+def vorticity_and_material_acceleration(velocity, velocity_previous, phi, solid, periodic,
+                                        material_acceleration, node_fields, filter_weight=1.0):
+    """Nodal w = curl u and Du/Dt = (u^n - u^(n-1)) + (u^n . grad) u^n by central differences
+    (P3.5), written with what the beads gather into one record per node.
 
     Solid nodes carry u = 0 (no-slip walls), so they enter the differences as they are.
     ``filter_weight`` w < 1 makes ``material_acceleration`` an exponential average in time
-    instead: a <- a + w (Du/Dt - a), in this pass (no separate raw field)."""
+    instead: a <- a + w (Du/Dt - a), in this pass (no separate raw field).
+
+    ``node_fields`` (n_nodes, NODE_FIELDS), row (i ny + j) nz + k: (u^n + u^(n-1))/2, w, the
+    (filtered) Du/Dt and phi of the node. The beads' gather reads one 80-byte record per corner
+    instead of one value from each of 13 arrays: measured on the paper bed, 1 thread, 2.4 ms
+    against 6.0 for the gather from the separate fields (docs/performance.md)."""
     relax = filter_weight != 1.0
     nx, ny, nz = solid.shape
     for i in prange(nx):
@@ -393,10 +420,12 @@ def vorticity_and_material_acceleration(velocity, velocity_previous, solid, peri
         for j in range(ny):
             ju, jdn, sy = _difference_indices(j, ny, periodic[1])
             for k in range(nz):
+                row = (np.int64(i) * ny + j) * nz + k
                 if solid[i, j, k]:
                     for d in range(3):
-                        vorticity[d, i, j, k] = 0.0
                         material_acceleration[d, i, j, k] = 0.0
+                    for c in range(NODE_FIELDS):
+                        node_fields[row, c] = 0.0
                     continue
                 ku, kdn, sz = _difference_indices(k, nz, periodic[2])
                 ux = velocity[0, i, j, k]
@@ -409,26 +438,35 @@ def vorticity_and_material_acceleration(velocity, velocity_previous, solid, peri
                 duy_dz = sz * (velocity[1, i, j, ku] - velocity[1, i, j, kdn])
                 duz_dx = sx * (velocity[2, iu, j, k] - velocity[2, idn, j, k])
                 duz_dy = sy * (velocity[2, i, ju, k] - velocity[2, i, jdn, k])
-                vorticity[0, i, j, k] = duz_dy - duy_dz
-                vorticity[1, i, j, k] = dux_dz - duz_dx
-                vorticity[2, i, j, k] = duy_dx - dux_dy
                 dux_dx = sx * (velocity[0, iu, j, k] - velocity[0, idn, j, k])
                 duy_dy = sy * (velocity[1, i, ju, k] - velocity[1, i, jdn, k])
                 duz_dz = sz * (velocity[2, i, j, ku] - velocity[2, i, j, kdn])
-                ax = ux - velocity_previous[0, i, j, k] + ux * dux_dx + uy * dux_dy + uz * dux_dz
-                ay = uy - velocity_previous[1, i, j, k] + ux * duy_dx + uy * duy_dy + uz * duy_dz
-                az = uz - velocity_previous[2, i, j, k] + ux * duz_dx + uy * duz_dy + uz * duz_dz
+                ox = velocity_previous[0, i, j, k]
+                oy = velocity_previous[1, i, j, k]
+                oz = velocity_previous[2, i, j, k]
+                ax = ux - ox + ux * dux_dx + uy * dux_dy + uz * dux_dz
+                ay = uy - oy + ux * duy_dx + uy * duy_dy + uz * duy_dz
+                az = uz - oz + ux * duz_dx + uy * duz_dy + uz * duz_dz
                 if relax:
-                    material_acceleration[0, i, j, k] += filter_weight * (
+                    ax = material_acceleration[0, i, j, k] + filter_weight * (
                         ax - material_acceleration[0, i, j, k])
-                    material_acceleration[1, i, j, k] += filter_weight * (
+                    ay = material_acceleration[1, i, j, k] + filter_weight * (
                         ay - material_acceleration[1, i, j, k])
-                    material_acceleration[2, i, j, k] += filter_weight * (
+                    az = material_acceleration[2, i, j, k] + filter_weight * (
                         az - material_acceleration[2, i, j, k])
-                else:
-                    material_acceleration[0, i, j, k] = ax
-                    material_acceleration[1, i, j, k] = ay
-                    material_acceleration[2, i, j, k] = az
+                material_acceleration[0, i, j, k] = ax
+                material_acceleration[1, i, j, k] = ay
+                material_acceleration[2, i, j, k] = az
+                node_fields[row, NODE_MEAN_VELOCITY] = 0.5 * (ux + ox)
+                node_fields[row, NODE_MEAN_VELOCITY + 1] = 0.5 * (uy + oy)
+                node_fields[row, NODE_MEAN_VELOCITY + 2] = 0.5 * (uz + oz)
+                node_fields[row, NODE_VORTICITY] = duz_dy - duy_dz
+                node_fields[row, NODE_VORTICITY + 1] = dux_dz - duz_dx
+                node_fields[row, NODE_VORTICITY + 2] = duy_dx - dux_dy
+                node_fields[row, NODE_MATERIAL_ACCELERATION] = ax
+                node_fields[row, NODE_MATERIAL_ACCELERATION + 1] = ay
+                node_fields[row, NODE_MATERIAL_ACCELERATION + 2] = az
+                node_fields[row, NODE_SOLIDS_FRACTION] = phi[i, j, k]
 
 
 @njit(cache=True, parallel=True)
@@ -555,8 +593,10 @@ class CouplingWorkspace:
         self.weights = np.zeros((n_particles, 8), dtype=np.float64)
         self.phi = np.zeros(shape, dtype=np.float64)
         self.phi_previous = np.zeros(shape, dtype=np.float64)
-        self.vorticity = np.zeros((3,) + shape, dtype=dtype)
         self.material_acceleration_filtered = np.zeros((3,) + shape, dtype=dtype)
+        # rebuilt every step from the fields above (not state): float64 whatever the fluid's
+        # precision, as the beads' interpolated fields are
+        self.node_fields = np.zeros((self.phi.size, NODE_FIELDS), dtype=np.float64)
         self.force_scratch = np.zeros((3,) + shape, dtype=dtype)
 
     def update_weights(self, position: np.ndarray) -> None:

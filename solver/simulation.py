@@ -182,13 +182,14 @@ class FluidizedBed:
         # The average is taken in the same pass (no separate raw field).
         fl, cp = self.fluid, self.coupling
         weight = 1.0 / self.acceleration_filter_steps if self.acceleration_filter_steps > 1 else 1.0
-        coupling.vorticity_and_material_acceleration(fl.velocity, fl.previous_velocity, cp.solid,
-                                                     cp.periodic, cp.vorticity,
-                                                     cp.material_acceleration_filtered, weight)
+        coupling.vorticity_and_material_acceleration(fl.velocity, fl.previous_velocity, cp.phi,
+                                                     cp.solid, cp.periodic,
+                                                     cp.material_acceleration_filtered,
+                                                     cp.node_fields, weight)
 
     def _interpolate(self):
         # (3b) fluid quantities at the particle centres, same weights as the deposit (P3.5)
-        fl, cp = self.fluid, self.coupling
+        cp = self.coupling
         # the beads see the mean of the last two fluid velocities. At the staircase wall of the
         # paper's bed (phi ~ 0.6 at a node) the LB velocity carried a period-2 oscillation in
         # time (sign flipping every step, an LB mode that tau_eff -> 1/2 barely damps); a drag
@@ -198,8 +199,7 @@ class FluidizedBed:
         # lags the physical velocity by half a step (75 us, against a bead response time of
         # ~55 ms).
         coupling.interpolate_coupling_fields(
-            fl.velocity, fl.previous_velocity, cp.vorticity, cp.material_acceleration_filtered,
-            cp.phi, cp.nodes, cp.weights, self.volume, self.params.exclude_self_volume,
+            cp.node_fields, cp.nodes, cp.weights, self.volume, self.params.exclude_self_volume,
             self.u_p, self.vorticity_p, self.material_acceleration_p, self.phi_p,
             self.self_phi_p, self.mixture_phi_p)  # P3.2 switch: a bead does not hinder itself
 

@@ -135,17 +135,46 @@ def test_material_acceleration_of_a_steady_linear_shear_is_zero_and_curl_is_exac
     solid = np.zeros(shape, dtype=bool)
     x, y, z = np.meshgrid(*[np.arange(s, dtype=float) for s in shape], indexing="ij")
     u = np.stack([0.01 * y, np.zeros(shape), np.zeros(shape)])
-    vort = np.empty_like(u)
+    phi = 0.01 * z
     acc = np.empty_like(u)
-    coupling.vorticity_and_material_acceleration(u, u.copy(), solid, np.zeros(3, bool), vort, acc)
+    record = np.empty((u[0].size, coupling.NODE_FIELDS))
+    coupling.vorticity_and_material_acceleration(u, u.copy(), phi, solid, np.zeros(3, bool), acc,
+                                                 record)
+    vort = record[:, coupling.NODE_VORTICITY:coupling.NODE_VORTICITY + 3].T.reshape(u.shape)
     np.testing.assert_allclose(vort[2], -0.01, atol=1e-15)
     np.testing.assert_allclose(vort[:2], 0.0, atol=1e-15)
     # u . grad u = u_y du/dy = 0 for simple shear
     np.testing.assert_allclose(acc, 0.0, atol=1e-15)
     # and a uniform acceleration shows up as du/dt
     acc2 = np.empty_like(u)
-    coupling.vorticity_and_material_acceleration(u + 1e-4, u, solid, np.zeros(3, bool), vort, acc2)
+    coupling.vorticity_and_material_acceleration(u + 1e-4, u, phi, solid, np.zeros(3, bool), acc2,
+                                                 record)
     np.testing.assert_allclose(acc2[1:], 1e-4, atol=1e-15)
+    # the record a bead gathers: mean velocity, curl, Du/Dt and phi of each node, row-major
+    expected = np.concatenate([(u + 0.5e-4), vort, acc2, phi[None]]).reshape(10, -1).T
+    np.testing.assert_allclose(record, expected, rtol=0, atol=1e-17)
+
+
+def test_filtered_material_acceleration_is_an_exponential_average():
+    shape = (5, 5, 5)
+    solid = np.zeros(shape, dtype=bool)
+    solid[0] = True
+    u_old = np.zeros((3,) + shape)
+    u = np.full((3,) + shape, 2e-4)
+    u[:, solid] = 0.0
+    acc = np.zeros((3,) + shape)
+    acc[:, ~solid] = 1e-4
+    record = np.empty((solid.size, coupling.NODE_FIELDS))
+    coupling.vorticity_and_material_acceleration(u, u_old, np.zeros(shape), solid,
+                                                 np.zeros(3, bool), acc, record, 0.25)
+    # interior nodes: Du/Dt = 2e-4 (uniform u, no gradient); a <- a + 0.25 (2e-4 - a)
+    interior = (slice(None), slice(2, 4), slice(1, 4), slice(1, 4))
+    np.testing.assert_allclose(acc[interior], 1.25e-4, rtol=1e-14)
+    rows = record.reshape(shape + (coupling.NODE_FIELDS,))
+    np.testing.assert_allclose(rows[2:4, 1:4, 1:4, coupling.NODE_MATERIAL_ACCELERATION:
+                                    coupling.NODE_MATERIAL_ACCELERATION + 3], 1.25e-4, rtol=1e-14)
+    # solid nodes: everything zero
+    assert not np.any(acc[:, solid]) and not np.any(rows[0])
 
 
 def test_a_particle_with_only_solid_neighbours_goes_to_its_nearest_fluid_node():
@@ -192,8 +221,11 @@ def test_fused_interpolation_equals_the_field_by_field_gathers(pipe_case, exclud
     u, u_old, vort, acc = (rng.normal(size=(3,) + shape) for _ in range(4))
     n = len(volume)
     outs = [np.empty((n, 3)) for _ in range(3)] + [np.empty(n), np.empty(n), np.empty(n)]
-    coupling.interpolate_coupling_fields(u, u_old, vort, acc, work.phi, work.nodes, work.weights,
-                                         volume, exclude_self, *outs)
+    # the per-node record (coupling.NODE_FIELDS columns) written with NumPy
+    record = np.concatenate([0.5 * (u + u_old), vort, acc, work.phi[None]]).reshape(
+        coupling.NODE_FIELDS, -1).T.copy()
+    coupling.interpolate_coupling_fields(record, work.nodes, work.weights, volume, exclude_self,
+                                         *outs)
     expected = []
     for field in (0.5 * (u + u_old), vort, acc):
         e = np.empty((n, 3))

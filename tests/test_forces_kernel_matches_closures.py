@@ -42,6 +42,13 @@ def _kernel(params, case):
     return forces.fluid_particle_forces(state, params, u, w, zero, phi)
 
 
+def _term_alone(term):
+    """The random case, the parameters with only ``term`` on, and the kernel's result."""
+    case = _case()
+    params = _only(term)
+    return case, params, _kernel(params, case)
+
+
 @pytest.mark.parametrize("drag_form", ["DF", "paper", "mixed"])
 def test_drag_term_is_the_drag_factor_closure(drag_form):
     case = _case()
@@ -57,10 +64,8 @@ def test_drag_term_is_the_drag_factor_closure(drag_form):
 
 
 def test_rotation_lift_term_is_the_oesterle_bui_dinh_closure():
-    case = _case()
+    case, params, out = _term_alone("rotation_lift")
     state, u, w, _ = case
-    params = _only("rotation_lift")
-    out = _kernel(params, case)
     d = 2.0 * params.radius
     for p in range(len(u)):
         du = u[p] - state.velocity[p]
@@ -77,10 +82,8 @@ def test_rotation_lift_term_is_the_oesterle_bui_dinh_closure():
 
 
 def test_shear_lift_term_is_the_saffman_mei_closure():
-    case = _case()
+    case, params, out = _term_alone("shear_lift")
     state, u, w, _ = case
-    params = _only("shear_lift")
-    out = _kernel(params, case)
     d = 2.0 * params.radius
     for p in range(len(u)):
         du = u[p] - state.velocity[p]
@@ -93,10 +96,8 @@ def test_shear_lift_term_is_the_saffman_mei_closure():
 
 
 def test_torque_is_the_rotational_drag_closure():
-    case = _case()
+    case, params, out = _term_alone("rotational_drag")
     state, _, w, _ = case
-    params = _only("rotational_drag")
-    out = _kernel(params, case)
     d = 2.0 * params.radius
     for p in range(len(w)):
         omega = 0.5 * w[p] - state.angular_velocity[p]
