@@ -3,7 +3,14 @@
 Prints the median milliseconds of each phase of physics.md 3.6 over repeated steps after a
 warm-up, the coupling cost per particle, and the wall-clock seconds per simulated second.
 
-Usage: python benchmarks/coupled.py [--json FILE] [--steps 20] [--threads N]
+Usage: python benchmarks/coupled.py [--json FILE] [--steps 20] [--threads N] [--checkpoint FILE]
+
+By default it times the freshly packed paper bed, at rest: few contacts, and no Verlet-list
+build in the timed steps. ``--checkpoint`` times the bed of a real run instead, from the
+checkpoint file a run writes next to its result (``U*.nc.checkpoint.npz``, deleted when the
+run finishes; the run's own config is read from the file). Measured 2026-12-16 on the 8 cm/s
+run at t = 1.0 s (phi_bed 0.38, moving): the DEM phase was 31 ms against 11 at rest, the
+other phases unchanged, with 0.72 contacts per bead and a list build every 7.5 steps.
 """
 
 from __future__ import annotations
@@ -21,11 +28,18 @@ from solver.config import load_config
 from solver.simulation import FluidizedBed
 
 
-def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml"):
+def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml", checkpoint=None):
     if threads:
         numba.set_num_threads(threads)
-    params = load_config(config).lattice()
-    bed = FluidizedBed(params)
+    if checkpoint:
+        with np.load(checkpoint) as data:
+            state = dict(data)
+        params = load_config(json.loads(str(state["config_json"])), warn=False).lattice()
+        bed = FluidizedBed(params)
+        bed.load_state_arrays({k[4:]: v for k, v in state.items() if k.startswith("bed_")})
+    else:
+        params = load_config(config).lattice()
+        bed = FluidizedBed(params)
     for _ in range(warmup):
         bed.step()
     samples = {name: [] for name, _ in bed.phases()}
@@ -48,12 +62,17 @@ def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml"):
         build_samples.append(time.perf_counter() - t)
     phase_ms = {k: 1e3 * float(np.median(v)) for k, v in samples.items()}
     total_ms = sum(phase_ms.values())
+    # the mean carries the list builds, which the median of a moving bed leaves out
+    mean_step_ms = 1e3 * float(np.sum([np.mean(v) for v in samples.values()]))
     n = bed.particles.n
     coupling_ms = sum(ms for k, ms in phase_ms.items() if k not in ("fluid", "dem"))
     return {
         "threads": numba.get_num_threads(),
         "phase_ms": phase_ms,
         "step_ms": total_ms,
+        "mean_step_ms": mean_step_ms,
+        "bed": str(checkpoint) if checkpoint else "fresh packing",
+        "bed_time_s": bed.step_index * params.dt,
         "coupling_ns_per_particle": 1e6 * coupling_ms / n,
         "fluid_mlups": bed.fluid.fluid_node_count / (phase_ms["fluid"] * 1e3),
         "dem_ns_per_particle_substep": 1e6 * phase_ms["dem"] / (n * params.dem_substeps),
@@ -72,15 +91,18 @@ def main(argv=None):
     parser.add_argument("--json")
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--checkpoint", help="time the bed of a run's checkpoint file instead")
     args = parser.parse_args(argv)
-    r = measure(args.steps, threads=args.threads)
-    print(f"coupled step of the paper case, {r['threads']} thread(s), median of {args.steps}:")
+    r = measure(args.steps, threads=args.threads, checkpoint=args.checkpoint)
+    print(f"coupled step of the paper case ({r['bed']}, t = {r['bed_time_s']:.3f} s), "
+          f"{r['threads']} thread(s), median of {args.steps}:")
     for name, ms in r["phase_ms"].items():
         print(f"  {name:14s} {ms:8.2f} ms  {100 * ms / r['step_ms']:5.1f} %")
     print(f"  {'total':14s} {r['step_ms']:8.2f} ms -> {r['wall_s_per_simulated_s']:.0f} s wall "
           f"per simulated s; coupling {r['coupling_ns_per_particle']:.0f} ns/particle")
+    print(f"  mean step {r['mean_step_ms']:.2f} ms (with the list builds)")
     print(f"  one Verlet-list build {r['neighbour_list_build_ms']:.2f} ms (inside dem; "
-          f"{r['neighbour_list_builds_per_step']:.2f} per step here, ~0.1 in a moving bed)")
+          f"{r['neighbour_list_builds_per_step']:.2f} per step here, ~0.13 in a moving bed)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(r, fh, indent=1)
