@@ -5,27 +5,34 @@ physics.md section 6 (Cundall & Strack 1979; parameters from Van der Hoef et al.
 Design, chosen so that the contact step is parallel without write races and a ``numba.cuda``
 port can follow it one thread per particle:
 
-* Neighbour search: a Verlet list of the pairs closer than 2 r_p + skin, built from a cell list
-  (cells of edge 2 r_p + skin over the particles' bounding box, counting sort on the cell index,
-  O(N + cells)) and rebuilt by the caller only when a particle has moved skin/2 since the last
-  build. A pair closer than one cell edge lies in the 27 surrounding cells. Measured here: with the
-  cell list searched every sub-step, ~21 candidates per bead at phi = 0.4 cost ~180 ns per bead
-  (branchy loops over 9 short cell columns); the Verlet list leaves ~5 per sub-step.
-* Each particle loops over its neighbour list and the walls and accumulates only its own force
-  and torque ("gather"): no atomics, no scatter. Each pair is evaluated twice (once from each side); the two
-  evaluations are exact floating-point negatives of each other (every quantity is computed from
-  negated inputs in the same order), so Newton's third law holds to round-off.
-* Tangential history: fixed-capacity slots per particle, keyed by the partner id (walls have
-  negative ids), with a dense per-particle count of the slots in use (int8; slots at or beyond
-  the count hold stale values and are never read). Each side keeps its own copy of the pair's
-  spring, and the two copies stay exact negatives. The kernel copies a particle's slots in use
-  to a thread scratch and rewrites its row with the contacts that exist now, so a contact that
-  opened is dropped simply by not being written. Only the particle itself touches its row, so
-  this is race-free in place: a second history buffer swapped by the caller (the first design)
-  doubled the history's memory (46 MB for the paper bed, more than the L3) and the lines each
-  contact touches. A particle without contacts writes only its count byte: an end-of-row
-  marker in the (N, 16) partner array instead dirtied one of its cache lines per particle and
-  call (0.28 of 2.1 ms per call for the paper bed, docs/performance.md).
+* Neighbour search: a half Verlet list, each pair closer than 2 r_p + skin once, in the row
+  of its lower index, built from a cell list (cells of edge 2 r_p + skin over the particles'
+  bounding box, counting sort on the cell index, O(N + cells)) and rebuilt by the caller only
+  when a particle has moved skin/2 since the last build. A pair closer than one cell edge lies
+  in the 27 surrounding cells. Measured here: with the cell list searched every sub-step, ~21
+  candidates per bead at phi = 0.4 cost ~180 ns per bead (branchy loops over 9 short cell
+  columns); the Verlet list leaves ~5 per sub-step (both directions), ~2.5 in the half list.
+* Each pair is evaluated once, by its owner (the lower index), which accumulates its own force
+  and torque and writes the pair's values into the pair's list entry; a second pass gives
+  each bead the pairs it is the partner of, through the list's transpose, in a fixed order.
+  Both passes are one thread per bead, with no atomics and no write races (a ``numba.cuda``
+  port keeps them as two kernels). The partner's force is the exact negative of the owner's,
+  so Newton's third law holds exactly; the fixed order keeps the result bitwise independent of
+  the thread count. The first design evaluated every pair twice, once from each side
+  (gather-only); on the 8 cm/s paper bed (1 contact per bead, 6.4 list entries) the contact
+  kernel took 6.0 ms a call that way (docs/performance.md).
+* Tangential history: fixed-capacity slots per particle for the pairs it owns and its walls,
+  keyed by the partner id (walls have negative ids), with a dense per-particle count of the
+  slots in use (int8; slots at or beyond the count hold stale values and are never read). The
+  kernel copies a particle's slots in use to a thread scratch and rewrites its row with the
+  contacts that exist now, so a contact that opened is dropped simply by not being written.
+  Only the particle itself touches its row, so this is race-free in place: a second history
+  buffer swapped by the caller (an earlier design) doubled the history's memory (46 MB for the
+  paper bed, more than the L3) and the lines each contact touches. A particle without
+  contacts writes only its count byte: an end-of-row marker in the (N, 16) partner array
+  instead dirtied one of its cache lines per particle and call (0.28 of 2.1 ms per call for
+  the paper bed, docs/performance.md). Relabelling the beads (``relabel_history``) moves a
+  pair whose owner is no longer its lower index to the partner's row, spring negated.
 * Diagnostics (deepest overlap, slot overflows, contact count) are reduced per thread chunk
   inside the kernel, not written per particle.
 """
@@ -256,16 +263,72 @@ def _find_spring(old_partner, old_spring, old_count, partner):
     return 0.0, 0.0, 0.0
 
 
-@njit(parallel=True, cache=True)
-def relabel_partners(partner, count, new_index):
-    """Contact history after the particles are relabelled: every partner id >= 0 in the
-    count[i] slots in use of row i becomes new_index[id] (walls keep their negative ids). In
-    place."""
-    for i in prange(partner.shape[0]):
+@njit(cache=True)
+def relabel_history(partner, spring, count, new_index):
+    """Contact history after the particles are relabelled (rows already permuted): every
+    partner id >= 0 in the count[i] slots in use of row i becomes new_index[id] (walls keep
+    their negative ids), and a pair whose new partner id is below its row's moves to the
+    partner's row, its spring negated (each bead keeps the spring of its own side: the two
+    are exact negatives), so that each pair stays in the row of its lower index. In place;
+    returns the contacts dropped because the receiving row was full (their springs restart
+    from zero; should be 0)."""
+    n = partner.shape[0]
+    slots = partner.shape[1]
+    total = 0
+    for i in range(n):
+        total += count[i]
+    move_row = np.empty(total, dtype=np.int64)
+    move_partner = np.empty(total, dtype=np.int64)
+    move_spring = np.empty((total, 3))
+    moves = 0
+    for i in range(n):
+        kept = 0
         for s in range(count[i]):
             q = partner[i, s]
             if q >= 0:
-                partner[i, s] = new_index[q]
+                q = new_index[q]
+            if 0 <= q < i:
+                move_row[moves] = q
+                move_partner[moves] = i
+                for d in range(3):
+                    move_spring[moves, d] = -spring[i, s, d]
+                moves += 1
+            else:
+                partner[i, kept] = q
+                for d in range(3):
+                    spring[i, kept, d] = spring[i, s, d]
+                kept += 1
+        count[i] = kept
+    dropped = 0
+    for m in range(moves):
+        q = move_row[m]
+        c = count[q]
+        if c < slots:
+            partner[q, c] = move_partner[m]
+            for d in range(3):
+                spring[q, c, d] = move_spring[m, d]
+            count[q] = c + 1
+        else:
+            dropped += 1
+    return dropped
+
+
+@njit(cache=True)
+def drop_lower_partners(partner, spring, count):
+    """Keep in each history row only the walls and the pairs whose partner id is above the
+    row's, in their order (in place). A history written before 2026-12-17 held every pair
+    twice, once in each bead's row, with exactly negated springs; this leaves the copy of the
+    pair's lower index, which is the one the contact kernel now keeps."""
+    for i in range(partner.shape[0]):
+        kept = 0
+        for s in range(count[i]):
+            q = partner[i, s]
+            if q < 0 or q > i:
+                partner[i, kept] = q
+                for d in range(3):
+                    spring[i, kept, d] = spring[i, s, d]
+                kept += 1
+        count[i] = kept
 
 
 def history_count_from_terminated_rows(partner):
@@ -286,7 +349,7 @@ NEIGHBOUR_CAPACITY = 32
 @njit(cache=True, inline="always")
 def _scan_neighbours(k, sorted_position, cell_particles, particle_cell, cell_start, dims,
                      cutoff_sq, out, start, capacity):
-    """Partners of the bead in cell-order slot k: every other bead closer than the cutoff, in
+    """Partners of the bead i in cell-order slot k: every bead j > i closer than the cutoff, in
     the 9 columns of 3 cells around its cell. Writes at most ``capacity`` of them to
     out[start:], in a fixed order; returns how many there are."""
     ny = dims[1]
@@ -304,22 +367,24 @@ def _scan_neighbours(k, sorted_position, cell_particles, particle_cell, cell_sta
         for jy in range(max(iy - 1, 0), min(iy + 2, ny)):
             base = (jx * ny + jy) * nz
             for s in range(cell_start[base + max(iz - 1, 0)], cell_start[base + min(iz + 2, nz)]):
-                if s == k:
+                j = cell_particles[s]
+                if j <= i:  # each pair once, in the row of its lower index
                     continue
                 dx = sorted_position[s, 0] - x0
                 dy = sorted_position[s, 1] - x1
                 dz = sorted_position[s, 2] - x2
                 if dx * dx + dy * dy + dz * dz < cutoff_sq:
                     if found < capacity:
-                        out[start + found] = cell_particles[s]
+                        out[start + found] = j
                     found += 1
     return found
 
 
 @njit(parallel=True, cache=True)
 def build_neighbour_list(position, cutoff, capacity=NEIGHBOUR_CAPACITY):
-    """Verlet neighbour list from the cell list: for every particle i, all j != i with
-    |x_i - x_j| < cutoff (both directions, so each particle can gather its own force).
+    """Verlet neighbour list from the cell list, each pair once: for every particle i, all
+    j > i with |x_i - x_j| < cutoff (``reverse_neighbour_list`` gives each bead the entries
+    where it is the partner).
 
     Returns (offsets (N + 1,), neighbours): the partners of i are
     neighbours[offsets[i]:offsets[i + 1]], in the order of the cell search. Cells of edge
@@ -362,6 +427,44 @@ def build_neighbour_list(position, cutoff, capacity=NEIGHBOUR_CAPACITY):
 
 
 @njit(cache=True)
+def reverse_neighbour_list(offsets, neighbours):
+    """The transpose of a half list: for every bead j, the entries s of ``neighbours`` with
+    neighbours[s] == j (j is the higher index of the pair), in increasing s, as
+    (reverse_offsets (N + 1,), reverse_entries). A counting sort, O(N + entries); the fixed
+    order is what makes the contact forces independent of the thread count."""
+    n = offsets.shape[0] - 1
+    reverse_offsets = np.zeros(n + 1, dtype=np.int64)
+    for s in range(neighbours.shape[0]):
+        reverse_offsets[neighbours[s] + 1] += 1
+    for j in range(n):
+        reverse_offsets[j + 1] += reverse_offsets[j]
+    fill = reverse_offsets[:n].copy()
+    reverse_entries = np.empty(neighbours.shape[0], dtype=np.int64)
+    for s in range(neighbours.shape[0]):
+        j = neighbours[s]
+        reverse_entries[fill[j]] = s
+        fill[j] += 1
+    return reverse_offsets, reverse_entries
+
+
+@njit(cache=True)
+def upper_half_list(offsets, neighbours):
+    """The entries j > i of a neighbour list, in their order (a list written before
+    2026-12-17 held both directions of every pair)."""
+    n = offsets.shape[0] - 1
+    kept_offsets = np.zeros(n + 1, dtype=np.int64)
+    kept = np.empty(neighbours.shape[0], dtype=np.int64)
+    m = 0
+    for i in range(n):
+        for s in range(offsets[i], offsets[i + 1]):
+            if neighbours[s] > i:
+                kept[m] = neighbours[s]
+                m += 1
+        kept_offsets[i + 1] = m
+    return kept_offsets, kept[:m].copy()
+
+
+@njit(cache=True)
 def max_displacement_sq(position, reference):
     """Largest squared displacement since the neighbour list was built."""
     m = 0.0
@@ -381,73 +484,144 @@ def contact_forces_kernel(
     velocity,
     angular_velocity,
     radius,
-    normal_stiffness,
-    normal_damping_pair,
-    normal_damping_wall,
-    tangential_stiffness,
-    tangential_damping_pair,
-    tangential_damping_wall,
-    friction,
+    contact_law,
+    walls,
     dt,
-    axis_x,
-    axis_y,
-    wall_radius,
-    z_floor,
-    z_ceiling,
     neighbour_offsets,
     neighbours,
+    reverse_offsets,
+    reverse_entries,
     partner,
     spring,
     count,
+    pair_force,
+    pair_in_contact,
+    wall_force,
+    wall_in_contact,
+    deferred,
     contact_force,
     contact_torque,
     chunk_diagnostics,
 ):
     """Contact forces and torques on every particle (overwrites contact_force, contact_torque).
 
-    neighbour_offsets/neighbours: a Verlet list (``build_neighbour_list``) with cutoff 2 r + skin,
-    valid while no particle has moved more than skin/2 since it was built (the caller checks).
-    partner/spring/count: the tangential history (count[i] slots in use in row i), rewritten in
-    place with the contacts that exist now. Only particle i reads or writes row i, so there is
-    no race: the kernel copies the row's slots in use to a scratch of its thread and rewrites
-    the row from there. ``dt`` is the sub-step used to increment the tangential springs (0
-    evaluates forces without advancing them).
+    contact_law: (normal stiffness, normal damping pair, normal damping wall, tangential
+    stiffness, tangential damping pair, tangential damping wall, friction coefficient);
+    walls: (axis_x, axis_y, radius, z_floor, z_ceiling) of ``PipeWalls``.
+    neighbour_offsets/neighbours: a half Verlet list (``build_neighbour_list``, each pair once
+    in the row of its lower index) with cutoff 2 r + skin, valid while no particle has moved
+    more than skin/2 since it was built (the caller checks); reverse_offsets/reverse_entries:
+    its transpose (``reverse_neighbour_list``).
+    partner/spring/count: the tangential history of the pairs each bead owns (the partners
+    j > i of its list) and of its walls, count[i] slots in use in row i, rewritten in place.
+    ``dt`` is the sub-step used to increment the tangential springs (0 evaluates forces
+    without advancing them).
+    Scratch, used only with more than one chunk: pair_force (E, 6) and pair_in_contact (E,)
+    uint8, E >= len(neighbours), one row per list entry; wall_force (N, 3, 6) and
+    wall_in_contact (N, 3); deferred (N,) uint8.
     chunk_diagnostics (T, 3): the particles are split into T contiguous chunks (T = the number of
     threads, one chunk each); row c receives, over chunk c, the largest overlap, the contacts
     that found no free slot (their spring restarts from zero next time; should stay 0) and the
-    active contacts (pairs counted from both sides, walls once)."""
+    active contacts (pairs counted from both sides, walls once).
+
+    Each pair is evaluated once, by its owner i, which adds the force to its own sum and its
+    exact negative to the partner j (the torque on j equals the torque on i: r (-n) x (-F_t)
+    = r n x F_t for equal radii), so Newton's third law holds exactly. The beads are taken in
+    increasing index, so every bead's force is summed in one fixed order: the pairs it is the
+    partner of, by increasing owner, then its own pairs, then its walls. Within a chunk that
+    is what a sweep does. A partner in a later chunk belongs to another thread: its share is
+    not added but recorded (pair_force, and the walls and own pairs of every bead), the
+    partner is marked ``deferred``, and a second pass re-sums every deferred bead from the
+    records in the same fixed order, so the result is bitwise that of one thread."""
     n = position.shape[0]
-    contact_distance = 2.0 * radius
-    contact_distance_sq = contact_distance * contact_distance
     nchunks = chunk_diagnostics.shape[0]
     slots = partner.shape[1]
+    record = nchunks > 1
+    for i in prange(n):
+        for d in range(3):
+            contact_force[i, d] = 0.0
+            contact_torque[i, d] = 0.0
+        if record:
+            deferred[i] = 0
     for chunk in prange(nchunks):
         chunk_deepest = 0.0
         chunk_overflow = 0
         chunk_contacts = 0
         old_partner = np.empty(slots, dtype=partner.dtype)
         old_spring = np.empty((slots, 3))
-        for i in range((chunk * n) // nchunks, ((chunk + 1) * n) // nchunks):
+        chunk_end = ((chunk + 1) * n) // nchunks
+        for i in range((chunk * n) // nchunks, chunk_end):
             old_count = count[i]
             for s in range(old_count):
                 old_partner[s] = partner[i, s]
                 old_spring[s, 0] = spring[i, s, 0]
                 old_spring[s, 1] = spring[i, s, 1]
                 old_spring[s, 2] = spring[i, s, 2]
-            deepest, overflow, used = _particle_contacts(
-                i, position, velocity, angular_velocity, radius, normal_stiffness,
-                normal_damping_pair, normal_damping_wall, tangential_stiffness,
-                tangential_damping_pair, tangential_damping_wall, friction, dt, axis_x, axis_y,
-                wall_radius, z_floor, z_ceiling, neighbour_offsets, neighbours, old_partner,
-                old_spring, old_count, partner, spring, contact_force, contact_torque,
-                contact_distance, contact_distance_sq)
+            deepest, overflow, used, pairs = _particle_contacts(
+                i, position, velocity, angular_velocity, radius, contact_law, walls, dt,
+                neighbour_offsets, neighbours, old_partner, old_spring, old_count, partner,
+                spring, record, chunk_end, pair_force, pair_in_contact, wall_force,
+                wall_in_contact, deferred, contact_force, contact_torque)
             count[i] = used
             chunk_deepest = max(chunk_deepest, deepest)
             chunk_overflow += overflow
-            chunk_contacts += used + overflow
+            # a pair is a contact of both beads; a wall contact of one
+            chunk_contacts += used + overflow + pairs
         chunk_diagnostics[chunk, 0] = chunk_deepest
         chunk_diagnostics[chunk, 1] = chunk_overflow
         chunk_diagnostics[chunk, 2] = chunk_contacts
+    if record:
+        for j in prange(n):
+            if deferred[j]:
+                _sum_from_records(j, neighbour_offsets, reverse_offsets, reverse_entries,
+                                  pair_force, pair_in_contact, wall_force, wall_in_contact,
+                                  contact_force, contact_torque)
+
+
+@njit(cache=True, inline="always")
+def _sum_from_records(j, neighbour_offsets, reverse_offsets, reverse_entries, pair_force,
+                      pair_in_contact, wall_force, wall_in_contact, contact_force,
+                      contact_torque):
+    """The contact force and torque of bead j re-summed from the recorded shares, in the
+    order of a one-thread sweep: the pairs it is the partner of (by increasing owner), its own
+    pairs, its walls."""
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    for r in range(reverse_offsets[j], reverse_offsets[j + 1]):
+        e = reverse_entries[r]
+        if pair_in_contact[e]:
+            fx -= pair_force[e, 0]
+            fy -= pair_force[e, 1]
+            fz -= pair_force[e, 2]
+            tx += pair_force[e, 3]
+            ty += pair_force[e, 4]
+            tz += pair_force[e, 5]
+    for e in range(neighbour_offsets[j], neighbour_offsets[j + 1]):
+        if pair_in_contact[e]:
+            fx += pair_force[e, 0]
+            fy += pair_force[e, 1]
+            fz += pair_force[e, 2]
+            tx += pair_force[e, 3]
+            ty += pair_force[e, 4]
+            tz += pair_force[e, 5]
+    for wall in range(3):
+        if wall_in_contact[j, wall]:
+            fx += wall_force[j, wall, 0]
+            fy += wall_force[j, wall, 1]
+            fz += wall_force[j, wall, 2]
+            tx += wall_force[j, wall, 3]
+            ty += wall_force[j, wall, 4]
+            tz += wall_force[j, wall, 5]
+    contact_force[j, 0] = fx
+    contact_force[j, 1] = fy
+    contact_force[j, 2] = fz
+    contact_torque[j, 0] = tx
+    contact_torque[j, 1] = ty
+    contact_torque[j, 2] = tz
 
 
 @njit(cache=True, inline="always")
@@ -470,15 +644,22 @@ def _keep_contact(i, partner, overlap, sp0, sp1, sp2, deepest, used, overflow, p
 
 @njit(cache=True, inline="always")
 def _particle_contacts(
-    i, position, velocity, angular_velocity, radius, normal_stiffness, normal_damping_pair,
-    normal_damping_wall, tangential_stiffness, tangential_damping_pair, tangential_damping_wall,
-    friction, dt, axis_x, axis_y, wall_radius, z_floor, z_ceiling, neighbour_offsets, neighbours,
-    old_partner, old_spring, old_count, partner_new, spring_new, contact_force, contact_torque,
-    contact_distance, contact_distance_sq,
+    i, position, velocity, angular_velocity, radius, contact_law, walls, dt, neighbour_offsets,
+    neighbours, old_partner, old_spring, old_count, partner_new, spring_new, record, chunk_end,
+    pair_force, pair_in_contact, wall_force, wall_in_contact, deferred, contact_force,
+    contact_torque,
 ):
-    """Contact force and torque on particle i and its new history row (from the old row's
-    old_count slots in old_partner/old_spring); returns (deepest overlap, contacts without a
-    slot, slots used)."""
+    """The contacts of particle i: its pairs (those it owns) and its walls. Adds each share to
+    the force and torque of i (which already hold what its lower-index partners gave) and the
+    pair's opposite share to the partner, or, for a partner at or beyond chunk_end, marks it
+    deferred; with ``record`` every share also goes into pair_force/wall_force. Writes the new
+    history row of i (from the old row's old_count slots in old_partner/old_spring); returns
+    (deepest overlap, contacts without a slot, slots used, pairs in contact)."""
+    (normal_stiffness, normal_damping_pair, normal_damping_wall, tangential_stiffness,
+     tangential_damping_pair, tangential_damping_wall, friction) = contact_law
+    axis_x, axis_y, wall_radius, z_floor, z_ceiling = walls
+    contact_distance = 2.0 * radius
+    contact_distance_sq = contact_distance * contact_distance
     xi0 = position[i, 0]
     xi1 = position[i, 1]
     xi2 = position[i, 2]
@@ -488,15 +669,16 @@ def _particle_contacts(
     wi0 = angular_velocity[i, 0]
     wi1 = angular_velocity[i, 1]
     wi2 = angular_velocity[i, 2]
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    tx = 0.0
-    ty = 0.0
-    tz = 0.0
+    fx = contact_force[i, 0]
+    fy = contact_force[i, 1]
+    fz = contact_force[i, 2]
+    tx = contact_torque[i, 0]
+    ty = contact_torque[i, 1]
+    tz = contact_torque[i, 2]
     used = 0
     overflow = 0
     deepest = 0.0
+    pairs = 0
     for s in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbours[s]
         dx = position[j, 0] - xi0
@@ -504,6 +686,8 @@ def _particle_contacts(
         dz = position[j, 2] - xi2
         dist_sq = dx * dx + dy * dy + dz * dz
         if dist_sq >= contact_distance_sq:
+            if record:
+                pair_in_contact[s] = 0
             continue
         dist = math.sqrt(dist_sq)
         overlap = contact_distance - dist
@@ -530,10 +714,30 @@ def _particle_contacts(
         tx += b0
         ty += b1
         tz += b2
+        if j < chunk_end:  # the partner is this thread's: its share now (it is summed later)
+            contact_force[j, 0] -= a0
+            contact_force[j, 1] -= a1
+            contact_force[j, 2] -= a2
+            contact_torque[j, 0] += b0
+            contact_torque[j, 1] += b1
+            contact_torque[j, 2] += b2
+        else:
+            deferred[j] = 1
+        if record:
+            pair_in_contact[s] = 1
+            pair_force[s, 0] = a0
+            pair_force[s, 1] = a1
+            pair_force[s, 2] = a2
+            pair_force[s, 3] = b0
+            pair_force[s, 4] = b1
+            pair_force[s, 5] = b2
+        pairs += 1
         deepest, used, overflow = _keep_contact(i, j, overlap, sp0, sp1, sp2, deepest, used,
                                                 overflow, partner_new, spring_new)
     # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
     for wall in range(3):
+        if record:
+            wall_in_contact[i, wall] = 0
         if wall == 0:
             ex = xi0 - axis_x
             ey = xi1 - axis_y
@@ -577,6 +781,14 @@ def _particle_contacts(
         tx += b0
         ty += b1
         tz += b2
+        if record:
+            wall_in_contact[i, wall] = 1
+            wall_force[i, wall, 0] = a0
+            wall_force[i, wall, 1] = a1
+            wall_force[i, wall, 2] = a2
+            wall_force[i, wall, 3] = b0
+            wall_force[i, wall, 4] = b1
+            wall_force[i, wall, 5] = b2
         deepest, used, overflow = _keep_contact(i, code, overlap, sp0, sp1, sp2, deepest, used,
                                                 overflow, partner_new, spring_new)
     contact_force[i, 0] = fx
@@ -585,5 +797,4 @@ def _particle_contacts(
     contact_torque[i, 0] = tx
     contact_torque[i, 1] = ty
     contact_torque[i, 2] = tz
-    return deepest, overflow, used
-
+    return deepest, overflow, used, pairs

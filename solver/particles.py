@@ -196,7 +196,11 @@ class ParticleState:
     contact_partner (N, S) int64, contact_spring (N, S, 3) and contact_history_count (N,) int8:
     the tangential history, one slot per active contact keyed by partner id (walls:
     collisions.WALL_*); row i has contact_history_count[i] slots in use, the rest are stale.
+    A pair of beads is kept once, in the row of its lower index, with the spring of that side.
     """
+
+    # arrays that carry nothing from one call to the next (checkpoints leave them out)
+    SCRATCH = ("pair_force", "pair_in_contact", "wall_force", "wall_in_contact", "deferred")
 
     def __init__(self, position, velocity=None, angular_velocity=None):
         position = np.array(position, dtype=np.float64, order="C")
@@ -213,9 +217,18 @@ class ParticleState:
         self.contact_partner = np.zeros((n, s), dtype=np.int64)
         self.contact_spring = np.zeros((n, s, 3))
         self.contact_history_count = np.zeros(n, dtype=collisions.HISTORY_COUNT_DTYPE)
-        # Verlet neighbour list (collisions.build_neighbour_list), rebuilt on demand
+        # half Verlet neighbour list (collisions.build_neighbour_list) and its transpose
+        # (collisions.reverse_neighbour_list), rebuilt on demand
         self.neighbour_offsets = np.zeros(n + 1, dtype=np.int64)
         self.neighbours = np.zeros(0, dtype=np.int64)
+        self.reverse_offsets = np.zeros(n + 1, dtype=np.int64)
+        self.reverse_entries = np.zeros(0, dtype=np.int64)
+        # records of the contact kernel with more than one thread (not state; sized on use)
+        self.pair_force = np.zeros((0, 6))
+        self.pair_in_contact = np.zeros(0, dtype=np.uint8)
+        self.wall_force = np.zeros((0, 3, 6))
+        self.wall_in_contact = np.zeros((0, 3), dtype=np.uint8)
+        self.deferred = np.zeros(0, dtype=np.uint8)
         self.neighbour_reference = position.copy()
         self.neighbour_cutoff = -1.0  # no list yet
         self.neighbour_builds = 0
@@ -261,15 +274,31 @@ class ParticleState:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
         new_index = np.empty(n, dtype=np.int64)
         new_index[order] = np.arange(n, dtype=np.int64)
-        collisions.relabel_partners(self.contact_partner, self.contact_history_count, new_index)
+        dropped = collisions.relabel_history(self.contact_partner, self.contact_spring,
+                                             self.contact_history_count, new_index)
+        if dropped:
+            logger.warning("%d contacts lost their tangential history in the relabelling (no "
+                           "free slot in the row of their new lower index)", dropped)
         self.neighbour_cutoff = -1.0  # the list holds old labels: rebuild it
+
+    def keep_upper_pairs(self):
+        """Bring a neighbour list and history that hold every pair twice (the format before
+        2026-12-17) to one entry per pair, in the row of its lower index, and rebuild the
+        list's transpose. Order-preserving, and a no-op on the current format."""
+        self.neighbour_offsets, self.neighbours = collisions.upper_half_list(
+            self.neighbour_offsets, self.neighbours)
+        collisions.drop_lower_partners(self.contact_partner, self.contact_spring,
+                                       self.contact_history_count)
+        self.reverse_offsets, self.reverse_entries = collisions.reverse_neighbour_list(
+            self.neighbour_offsets, self.neighbours)
 
     def mark_moved(self):
         """Call after changing position/velocity by hand: contact forces are re-evaluated."""
         self.contact_forces_current = False
 
     def contacts(self):
-        """Active contacts as a set of (i, partner) (partner < 0: a wall), from the history."""
+        """Active contacts as a set of (i, partner) (partner < 0: a wall; a pair once, with
+        i < partner), from the history."""
         return {(i, int(q)) for i, row in enumerate(self.contact_partner)
                 for q in row[:self.contact_history_count[i]]}
 
@@ -327,6 +356,8 @@ def _update_neighbour_list(state, params):
         if moved_sq < (0.5 * params.neighbour_skin) ** 2:
             return
     state.neighbour_offsets, state.neighbours = collisions.build_neighbour_list(state.position, cutoff)
+    state.reverse_offsets, state.reverse_entries = collisions.reverse_neighbour_list(
+        state.neighbour_offsets, state.neighbours)
     state.neighbour_reference[:] = state.position
     state.neighbour_cutoff = cutoff
     state.neighbour_builds += 1
@@ -336,33 +367,34 @@ def _evaluate_contacts(state, params, walls, dt, chunk_diagnostics):
     """Contact forces at the current positions (springs advanced by dt); fills
     chunk_diagnostics, (threads, 3): deepest overlap, slot overflows, contacts per chunk."""
     _update_neighbour_list(state, params)
+    if chunk_diagnostics.shape[0] > 1:
+        _size_record_scratch(state)
+    law = (params.normal_stiffness, params.normal_damping_pair, params.normal_damping_wall,
+           params.tangential_stiffness, params.tangential_damping_pair,
+           params.tangential_damping_wall, params.friction)
+    wall_geometry = (float(walls.axis_x), float(walls.axis_y), float(walls.radius),
+                     float(walls.z_floor), float(walls.z_ceiling))
     collisions.contact_forces_kernel(
-        state.position,
-        state.velocity,
-        state.angular_velocity,
-        params.radius,
-        params.normal_stiffness,
-        params.normal_damping_pair,
-        params.normal_damping_wall,
-        params.tangential_stiffness,
-        params.tangential_damping_pair,
-        params.tangential_damping_wall,
-        params.friction,
-        dt,
-        float(walls.axis_x),
-        float(walls.axis_y),
-        float(walls.radius),
-        float(walls.z_floor),
-        float(walls.z_ceiling),
-        state.neighbour_offsets,
-        state.neighbours,
-        state.contact_partner,
-        state.contact_spring,
-        state.contact_history_count,
-        state.contact_force,
-        state.contact_torque,
-        chunk_diagnostics,
+        state.position, state.velocity, state.angular_velocity, params.radius, law,
+        wall_geometry, dt, state.neighbour_offsets, state.neighbours, state.reverse_offsets,
+        state.reverse_entries, state.contact_partner, state.contact_spring,
+        state.contact_history_count, state.pair_force, state.pair_in_contact,
+        state.wall_force, state.wall_in_contact, state.deferred, state.contact_force,
+        state.contact_torque, chunk_diagnostics,
     )
+
+
+def _size_record_scratch(state):
+    """The contact kernel's records, needed only with more than one thread: one row per list
+    entry (grown with headroom, never shrunk) and one per bead."""
+    entries = state.neighbours.shape[0]
+    if state.pair_force.shape[0] < entries:
+        state.pair_force = np.empty((entries + entries // 4, 6))
+        state.pair_in_contact = np.empty(entries + entries // 4, dtype=np.uint8)
+    if state.wall_force.shape[0] != state.n:
+        state.wall_force = np.empty((state.n, 3, 6))
+        state.wall_in_contact = np.empty((state.n, 3), dtype=np.uint8)
+        state.deferred = np.empty(state.n, dtype=np.uint8)
 
 
 def _force_array(name, value, n):

@@ -267,7 +267,7 @@ class FluidizedBed:
             # summation order of contact forces follows the list, so bit-identical restarts
             # need it as it was
             **{f"particle_{k}": np.asarray(v) for k, v in vars(st).items()
-               if isinstance(v, (np.ndarray, bool, int, float))},
+               if isinstance(v, (np.ndarray, bool, int, float)) and k not in st.SCRATCH},
             "phi": cp.phi, "phi_previous": cp.phi_previous,
             "material_acceleration_filtered": cp.material_acceleration_filtered,
         }
@@ -300,6 +300,9 @@ class FluidizedBed:
         if "particle_contact_history_count" not in s:
             # a checkpoint written before 2026-12-17: its history rows end at the first -1
             st.contact_history_count = collisions.history_count_from_terminated_rows(st.contact_partner)
+        # a checkpoint written before 2026-12-17 holds every pair twice (list and history):
+        # keep the lower index's copy. A no-op on the current format; rebuilds the transpose
+        st.keep_upper_pairs()
         cp.phi[...] = s["phi"]
         cp.phi_previous[...] = s["phi_previous"]
         cp.material_acceleration_filtered[...] = s["material_acceleration_filtered"]

@@ -17,8 +17,10 @@ from conftest import tiny_bed_config
 
 
 def config_file(tmp_path, **run):
-    cfg = tiny_bed_config(duration=0.3, averaging_start=0.15, sample_interval=0.0075,
-                          snapshot_times=[0.15, 0.3], checkpoint_interval=0.5, **run)
+    # ~1.5 s of stepping after start-up at ~2000 steps/s (2026-12-17): the kill lands between
+    # the first and the second checkpoint with time to spare
+    cfg = tiny_bed_config(duration=0.45, averaging_start=0.15, sample_interval=0.0075,
+                          snapshot_times=[0.15, 0.45], checkpoint_interval=0.5, **run)
     path = tmp_path / "bed.yaml"
     path.write_text(yaml.safe_dump(cfg))
     return path
@@ -48,7 +50,7 @@ def test_sigkill_then_rerun_gives_the_uninterrupted_result(tmp_path, uninterrupt
     while not checkpoint.exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
     assert checkpoint.exists(), "no checkpoint appeared before the run ended"
-    time.sleep(0.7)  # past the first checkpoint, between two of them
+    time.sleep(0.25)  # past the first checkpoint, between two of them
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not out.exists(), "a killed run left a file under the output's name"
@@ -115,3 +117,53 @@ def test_checkpoint_of_the_terminated_history_format_loads_with_its_contacts():
     bed.step()
     resumed.step()
     assert np.array_equal(resumed.particles.position, bed.particles.position)
+
+
+def test_checkpoint_with_every_pair_twice_loads_with_each_pair_once():
+    """Checkpoints written before 2026-12-17 (second session) hold each pair of beads twice, in
+    both beads' neighbour lists and history rows with exactly negated springs: they load with
+    each pair once, in the row of its lower index, and resume bit-identically."""
+    from solver.config import load_config
+    from solver.simulation import FluidizedBed
+
+    params = load_config(tiny_bed_config()).lattice()
+    bed = FluidizedBed(params)
+    for _ in range(300):
+        bed.step()
+    st = bed.particles
+    pairs = [(i, q) for i, q in st.contacts() if q >= 0]
+    assert len(pairs) > 15
+    old = {k: np.array(v, copy=True) for k, v in bed.state_arrays().items()
+           if not k.startswith("particle_reverse_")}
+    partner, spring = old["particle_contact_partner"], old["particle_contact_spring"]
+    count = old["particle_contact_history_count"]
+    for i in range(st.n):  # the partner's copy of every pair, spring negated
+        for s in range(st.contact_history_count[i]):
+            q = st.contact_partner[i, s]
+            if q >= 0:
+                partner[q, count[q]] = i
+                spring[q, count[q]] = -st.contact_spring[i, s]
+                count[q] += 1
+    rows = [list(st.neighbours[st.neighbour_offsets[i]:st.neighbour_offsets[i + 1]])
+            for i in range(st.n)]
+    for i in range(st.n):
+        for j in list(rows[i]):
+            if j > i:
+                rows[j].insert(0, i)  # the lower partners first: dropped, whatever the order
+    old["particle_neighbour_offsets"] = np.cumsum([0] + [len(r) for r in rows])
+    old["particle_neighbours"] = np.array(sum(rows, []), dtype=np.int64)
+    assert len(old["particle_neighbours"]) == 2 * len(st.neighbours)
+    resumed = FluidizedBed(params)
+    resumed.load_state_arrays(old)
+    rs = resumed.particles
+    assert rs.contacts() == st.contacts()
+    assert np.array_equal(rs.contact_history_count, st.contact_history_count)
+    used = np.arange(rs.contact_partner.shape[1]) < st.contact_history_count[:, None]
+    assert np.array_equal(rs.contact_spring[used], st.contact_spring[used])
+    assert np.array_equal(rs.neighbours, st.neighbours)
+    assert np.array_equal(rs.reverse_entries, st.reverse_entries)
+    for _ in range(5):
+        bed.step()
+        resumed.step()
+    assert np.array_equal(resumed.particles.position, bed.particles.position)
+    assert np.array_equal(resumed.fluid.velocity, bed.fluid.velocity)

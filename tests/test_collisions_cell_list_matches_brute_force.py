@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from solver.collisions import (WALL_CEILING, WALL_CYLINDER, WALL_FLOOR, PipeWalls,
-                               build_neighbour_list, neighbour_pairs)
+                               build_neighbour_list, neighbour_pairs, reverse_neighbour_list,
+                               upper_half_list)
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 
@@ -44,9 +45,32 @@ def test_verlet_list_equals_brute_force_with_and_without_slot_overflow(seed, cut
     for offsets, neighbours in lists:
         found = [(i, int(j)) for i in range(len(position))
                  for j in neighbours[offsets[i]:offsets[i + 1]]]
-        assert len(found) == len(set(found)) == 2 * len(reference)
-        assert {(min(i, j), max(i, j)) for i, j in found} == reference
+        # a half list: each pair once, in the row of its lower index
+        assert len(found) == len(set(found)) == len(reference)
+        assert set(found) == reference
     assert np.array_equal(lists[0][0], lists[1][0]) and np.array_equal(lists[0][1], lists[1][1])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_reverse_list_gives_every_bead_the_entries_where_it_is_the_partner(seed):
+    rng = np.random.default_rng(seed)
+    n = 600
+    offsets, neighbours = build_neighbour_list(rng.uniform(0, 4.0, (n, 3)), 1.0)
+    reverse_offsets, reverse_entries = reverse_neighbour_list(offsets, neighbours)
+    assert len(neighbours) > 1000
+    expected = [[] for _ in range(n)]
+    for s, j in enumerate(neighbours):
+        expected[j].append(s)  # in increasing s: the fixed summation order
+    for j in range(n):
+        assert reverse_entries[reverse_offsets[j]:reverse_offsets[j + 1]].tolist() == expected[j]
+    # and the old two-direction format reduces to the same half list, in order
+    both = [sorted(set(neighbours[offsets[i]:offsets[i + 1]].tolist())
+                   | {i2 for i2 in range(i) if i in neighbours[offsets[i2]:offsets[i2 + 1]]})
+            for i in range(n)]
+    full_offsets = np.cumsum([0] + [len(b) for b in both])
+    half_offsets, half = upper_half_list(full_offsets, np.array(sum(both, []), dtype=np.int64))
+    assert [half[half_offsets[i]:half_offsets[i + 1]].tolist() for i in range(n)] \
+        == [sorted(neighbours[offsets[i]:offsets[i + 1]].tolist()) for i in range(n)]
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -68,9 +92,7 @@ def test_force_kernel_contacts_equal_brute_force(seed):
     found = state.contacts()
     x = state.position
     reference = set()
-    for i, j in brute_force_pairs(x, 2 * r):
-        reference.add((i, j))
-        reference.add((j, i))
+    reference = brute_force_pairs(x, 2 * r)  # each pair once, (lower, higher)
     radial = np.hypot(x[:, 0] - walls.axis_x, x[:, 1] - walls.axis_y)
     for i in np.nonzero(r - (walls.radius - radial) > 0)[0]:
         reference.add((int(i), WALL_CYLINDER))
@@ -111,10 +133,7 @@ def test_contacts_stay_exact_while_beads_move_and_the_list_is_reused():
     checked = 0
     for _ in range(30):
         advance_particles(state, params, walls, None)
-        reference = set()
-        for i, j in brute_force_pairs(state.position, 2 * r):
-            reference.add((i, j))
-            reference.add((j, i))
+        reference = brute_force_pairs(state.position, 2 * r)
         assert state.contacts() == reference
         checked += len(reference)
     # the list was reused between builds (fewer builds than steps) and rebuilt several times

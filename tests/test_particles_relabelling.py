@@ -36,14 +36,12 @@ def test_relabelled_dem_bed_follows_the_same_trajectories():
     relabelled.reorder(order)
     ids = relabelled.particle_id
     assert np.array_equal(ids, order)
-    # the history moved with the beads: the same springs between the same pairs
-    original = {(int(i), int(q)): state.contact_spring[i, s].copy()
-                for i in range(state.n)
-                for s, q in enumerate(state.contact_partner[i, :state.contact_history_count[i]])}
-    moved = {}
-    for i in range(relabelled.n):
-        for s, q in enumerate(relabelled.contact_partner[i, :relabelled.contact_history_count[i]]):
-            moved[(int(ids[i]), int(ids[q]) if q >= 0 else int(q))] = relabelled.contact_spring[i, s]
+    # the history moved with the beads: the same springs between the same pairs, each pair
+    # in the row of its new lower index (the spring seen from that side: negated if the
+    # relabelling swapped the pair's order)
+    original = _springs_by_original_ids(state, np.arange(state.n))
+    moved = _springs_by_original_ids(relabelled, ids)
+    assert all(q < 0 or q > i for i, q in relabelled.contacts())
     assert moved.keys() == original.keys()
     assert all(np.array_equal(moved[k], original[k]) for k in original)
     for _ in range(20):
@@ -54,8 +52,21 @@ def test_relabelled_dem_bed_follows_the_same_trajectories():
     assert np.abs(relabelled.position - state.position[ids]).max() < 1e-10 * params.radius
     assert np.abs(relabelled.velocity - state.velocity[ids]).max() < 1e-12
     assert np.abs(relabelled.angular_velocity - state.angular_velocity[ids]).max() < 1e-12
-    assert {(int(ids[i]), int(ids[q]) if q >= 0 else q) for i, q in relabelled.contacts()} \
-        == state.contacts()
+    assert set(_springs_by_original_ids(relabelled, ids)) == state.contacts()
+
+
+def _springs_by_original_ids(state, ids):
+    """{(id, partner id or wall): spring seen from the lower id} of a state's history."""
+    springs = {}
+    for i in range(state.n):
+        for s, q in enumerate(state.contact_partner[i, :state.contact_history_count[i]]):
+            a, b, xi = int(ids[i]), int(q), state.contact_spring[i, s].copy()
+            if b >= 0:
+                b = int(ids[b])
+                if b < a:
+                    a, b, xi = b, a, -xi
+            springs[(a, b)] = xi
+    return springs
 
 
 def test_reorder_rejects_an_order_that_is_not_a_permutation():
