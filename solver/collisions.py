@@ -21,18 +21,17 @@ port can follow it one thread per particle:
   the thread count. The first design evaluated every pair twice, once from each side
   (gather-only); on the 8 cm/s paper bed (1 contact per bead, 6.4 list entries) the contact
   kernel took 6.0 ms a call that way (docs/performance.md).
-* Tangential history: fixed-capacity slots per particle for the pairs it owns and its walls,
-  keyed by the partner id (walls have negative ids), with a dense per-particle count of the
-  slots in use (int8; slots at or beyond the count hold stale values and are never read). The
-  kernel copies a particle's slots in use to a thread scratch and rewrites its row with the
-  contacts that exist now, so a contact that opened is dropped simply by not being written.
-  Only the particle itself touches its row, so this is race-free in place: a second history
-  buffer swapped by the caller (an earlier design) doubled the history's memory (46 MB for the
-  paper bed, more than the L3) and the lines each contact touches. A particle without
-  contacts writes only its count byte: an end-of-row marker in the (N, 16) partner array
-  instead dirtied one of its cache lines per particle and call (0.28 of 2.1 ms per call for
-  the paper bed, docs/performance.md). Relabelling the beads (``relabel_history``) moves a
-  pair whose owner is no longer its lower index to the partner's row, spring negated.
+* Tangential history, compact: bead i's contacts (the pairs it owns and its walls) are
+  count[i] consecutive slots from history_start[i] of one partner-id array (walls have
+  negative ids) and one spring array. Each call reads them and writes the contacts that exist
+  now to a second pair of arrays, bead after bead, so both are streams; the caller swaps the
+  two. A contact that opened is dropped simply by not being written. Each thread's chunk of
+  beads writes from a start that leaves room for every listed pair and wall of the beads
+  before it, so the chunks never meet. Measured on the 8 cm/s paper bed (1 contact per bead)
+  with cold caches, as after the fluid step: 16 fixed slots per bead (rows 128 and 384 bytes
+  apart, one cache miss each per bead with a contact) cost 5.4 ms a call against 3.6 ms for
+  the compact streams (docs/performance.md). Relabelling the beads (``relabel_history``)
+  moves a pair whose owner is no longer its lower index to the partner, spring negated.
 * Diagnostics (deepest overlap, slot overflows, contact count) are reduced per thread chunk
   inside the kernel, not written per particle.
 """
@@ -43,13 +42,11 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-# Contact slots per particle: a dense monodisperse bead has at most 12 touching neighbours
-# (kissing number) plus up to 3 walls; 16 leaves one spare. Overlaps of ~15 % of r_p in a statically
-# loaded bed could allow a 13th: contacts without a slot are counted (slot_overflow), not lost.
-CONTACT_SLOTS = 16
-# dtype of the per-particle count of history slots in use: CONTACT_SLOTS must fit
+# dtype of the per-particle count of contacts in the history, and the most a bead can keep
+# (a dense monodisperse bead has at most 12 touching neighbours plus up to 3 walls; a contact
+# beyond the limit is counted as slot_overflow and its spring restarts from zero)
 HISTORY_COUNT_DTYPE = np.int8
-assert CONTACT_SLOTS <= np.iinfo(HISTORY_COUNT_DTYPE).max
+MAX_CONTACTS_PER_BEAD = int(np.iinfo(HISTORY_COUNT_DTYPE).max)
 # Largest cell grid the neighbour search builds (2^26 cells = 0.5 GB of counters): the paper pipe
 # at 128 nodes needs 0.3 M cells of edge 0.616.
 MAX_CELLS = 1 << 26
@@ -256,61 +253,88 @@ def spring_dashpot_contact(
 
 
 @njit(cache=True, inline="always")
-def _find_spring(old_partner, old_spring, old_count, partner):
-    for s in range(old_count):
+def _find_spring(old_partner, old_spring, partner):
+    for s in range(old_partner.shape[0]):
         if old_partner[s] == partner:
             return old_spring[s, 0], old_spring[s, 1], old_spring[s, 2]
     return 0.0, 0.0, 0.0
 
 
 @njit(cache=True)
-def relabel_history(partner, spring, count, new_index):
-    """Contact history after the particles are relabelled (rows already permuted): every
-    partner id >= 0 in the count[i] slots in use of row i becomes new_index[id] (walls keep
-    their negative ids), and a pair whose new partner id is below its row's moves to the
-    partner's row, its spring negated (each bead keeps the spring of its own side: the two
-    are exact negatives), so that each pair stays in the row of its lower index. In place;
-    returns the contacts dropped because the receiving row was full (their springs restart
-    from zero; should be 0)."""
-    n = partner.shape[0]
-    slots = partner.shape[1]
-    total = 0
+def relabel_history(history_start, count, partner, spring, new_index, capacity):
+    """Contact history after the particles are relabelled (history_start and count already
+    permuted with the beads, so bead i's contacts are still partner[history_start[i]:][:count[i]]):
+    every partner id >= 0 becomes new_index[id] (walls keep their negative ids), and a pair
+    whose new partner id is below its bead's moves to the partner, its spring negated (each
+    side's spring is the exact negative of the other's), so that each pair stays with its lower
+    index. Returns the new (history_start, count, partner, spring), compact in bead order, in
+    buffers of ``capacity`` slots."""
+    n = history_start.shape[0]
+    new_count = np.zeros(n, dtype=count.dtype)
     for i in range(n):
-        total += count[i]
-    move_row = np.empty(total, dtype=np.int64)
-    move_partner = np.empty(total, dtype=np.int64)
-    move_spring = np.empty((total, 3))
-    moves = 0
-    for i in range(n):
-        kept = 0
-        for s in range(count[i]):
-            q = partner[i, s]
+        for s in range(history_start[i], history_start[i] + count[i]):
+            q = partner[s]
+            owner = i
             if q >= 0:
                 q = new_index[q]
-            if 0 <= q < i:
-                move_row[moves] = q
-                move_partner[moves] = i
-                for d in range(3):
-                    move_spring[moves, d] = -spring[i, s, d]
-                moves += 1
-            else:
-                partner[i, kept] = q
-                for d in range(3):
-                    spring[i, kept, d] = spring[i, s, d]
-                kept += 1
-        count[i] = kept
-    dropped = 0
-    for m in range(moves):
-        q = move_row[m]
-        c = count[q]
-        if c < slots:
-            partner[q, c] = move_partner[m]
+                if q < i:
+                    owner = q
+            new_count[owner] += 1
+    new_start = np.zeros(n, dtype=np.int64)
+    for i in range(1, n):
+        new_start[i] = new_start[i - 1] + new_count[i - 1]
+    new_partner = np.zeros(capacity, dtype=partner.dtype)
+    new_spring = np.zeros((capacity, 3))
+    fill = new_start.copy()
+    for i in range(n):
+        for s in range(history_start[i], history_start[i] + count[i]):
+            q = partner[s]
+            owner = i
+            sign = 1.0
+            if q >= 0:
+                q = new_index[q]
+                if q < i:
+                    owner, q, sign = q, i, -1.0
+            new_partner[fill[owner]] = q
             for d in range(3):
-                spring[q, c, d] = move_spring[m, d]
-            count[q] = c + 1
-        else:
-            dropped += 1
-    return dropped
+                new_spring[fill[owner], d] = sign * spring[s, d]
+            fill[owner] += 1
+    return new_start, new_count, new_partner, new_spring
+
+
+@njit(cache=True)
+def history_from_slots(partner_rows, spring_rows, count, capacity):
+    """The compact history (history_start, partner, spring; ``capacity`` slots) of a history
+    in fixed slots per bead (partner_rows (N, S), spring_rows (N, S, 3), count[i] in use in
+    row i: the format before 2026-12-17, third session)."""
+    n = partner_rows.shape[0]
+    history_start = np.zeros(n, dtype=np.int64)
+    partner = np.zeros(capacity, dtype=np.int64)
+    spring = np.zeros((capacity, 3))
+    m = 0
+    for i in range(n):
+        history_start[i] = m
+        for s in range(count[i]):
+            partner[m] = partner_rows[i, s]
+            for d in range(3):
+                spring[m, d] = spring_rows[i, s, d]
+            m += 1
+    return history_start, partner, spring
+
+
+@njit(cache=True)
+def history_slots(history_start, count, partner, spring, slots):
+    """The compact history as fixed slots per bead: (partner_rows (N, slots), spring_rows
+    (N, slots, 3)); row i holds count[i] contacts, the rest zero (for inspection and tests)."""
+    n = history_start.shape[0]
+    partner_rows = np.zeros((n, slots), dtype=np.int64)
+    spring_rows = np.zeros((n, slots, 3))
+    for i in range(n):
+        for s in range(count[i]):
+            partner_rows[i, s] = partner[history_start[i] + s]
+            for d in range(3):
+                spring_rows[i, s, d] = spring[history_start[i] + s, d]
+    return partner_rows, spring_rows
 
 
 @njit(cache=True)
@@ -491,9 +515,12 @@ def contact_forces_kernel(
     neighbours,
     reverse_offsets,
     reverse_entries,
+    history_start,
+    count,
     partner,
     spring,
-    count,
+    partner_next,
+    spring_next,
     pair_force,
     pair_in_contact,
     wall_force,
@@ -512,8 +539,12 @@ def contact_forces_kernel(
     in the row of its lower index) with cutoff 2 r + skin, valid while no particle has moved
     more than skin/2 since it was built (the caller checks); reverse_offsets/reverse_entries:
     its transpose (``reverse_neighbour_list``).
-    partner/spring/count: the tangential history of the pairs each bead owns (the partners
-    j > i of its list) and of its walls, count[i] slots in use in row i, rewritten in place.
+    history_start/count, partner/spring: the tangential history of the pairs each bead owns
+    (the partners j > i of its list) and of its walls, compact: bead i's count[i] contacts are
+    partner[history_start[i]:][:count[i]] with their springs. The contacts that exist now are
+    written to partner_next/spring_next (at least len(neighbours) + 3 N long: each chunk of
+    beads writes from neighbour_offsets[first] + 3 first on, the most its beads can need), and
+    history_start/count are updated to point there; the caller swaps the two buffers.
     ``dt`` is the sub-step used to increment the tangential springs (0 evaluates forces
     without advancing them).
     Scratch, used only with more than one chunk: pair_force (E, 6) and pair_in_contact (E,)
@@ -521,7 +552,7 @@ def contact_forces_kernel(
     wall_in_contact (N, 3); deferred (N,) uint8.
     chunk_diagnostics (T, 3): the particles are split into T contiguous chunks (T = the number of
     threads, one chunk each); row c receives, over chunk c, the largest overlap, the contacts
-    that found no free slot (their spring restarts from zero next time; should stay 0) and the
+    beyond MAX_CONTACTS_PER_BEAD (their spring restarts from zero next time; should stay 0) and the
     active contacts (pairs counted from both sides, walls once).
 
     Each pair is evaluated once, by its owner i, which adds the force to its own sum and its
@@ -535,7 +566,6 @@ def contact_forces_kernel(
     records in the same fixed order, so the result is bitwise that of one thread."""
     n = position.shape[0]
     nchunks = chunk_diagnostics.shape[0]
-    slots = partner.shape[1]
     record = nchunks > 1
     for i in prange(n):
         for d in range(3):
@@ -547,22 +577,24 @@ def contact_forces_kernel(
         chunk_deepest = 0.0
         chunk_overflow = 0
         chunk_contacts = 0
-        old_partner = np.empty(slots, dtype=partner.dtype)
-        old_spring = np.empty((slots, 3))
+        chunk_start = (chunk * n) // nchunks
         chunk_end = ((chunk + 1) * n) // nchunks
-        for i in range((chunk * n) // nchunks, chunk_end):
+        # the new history is written in bead order, each bead's contacts after the last
+        # bead's: read and written as two streams (fixed slots per bead, at rows 512 bytes
+        # apart, cost a cache miss per bead with a contact: 1.8 of 5.4 ms a call)
+        write = neighbour_offsets[chunk_start] + 3 * chunk_start
+        for i in range(chunk_start, chunk_end):
+            first = history_start[i]
             old_count = count[i]
-            for s in range(old_count):
-                old_partner[s] = partner[i, s]
-                old_spring[s, 0] = spring[i, s, 0]
-                old_spring[s, 1] = spring[i, s, 1]
-                old_spring[s, 2] = spring[i, s, 2]
             deepest, overflow, used, pairs = _particle_contacts(
                 i, position, velocity, angular_velocity, radius, contact_law, walls, dt,
-                neighbour_offsets, neighbours, old_partner, old_spring, old_count, partner,
-                spring, record, chunk_end, pair_force, pair_in_contact, wall_force,
-                wall_in_contact, deferred, contact_force, contact_torque)
+                neighbour_offsets, neighbours, partner[first:first + old_count],
+                spring[first:first + old_count], partner_next[write:], spring_next[write:],
+                record, chunk_end, pair_force, pair_in_contact, wall_force, wall_in_contact,
+                deferred, contact_force, contact_torque)
+            history_start[i] = write
             count[i] = used
+            write += used
             chunk_deepest = max(chunk_deepest, deepest)
             chunk_overflow += overflow
             # a pair is a contact of both beads; a wall contact of one
@@ -625,17 +657,18 @@ def _sum_from_records(j, neighbour_offsets, reverse_offsets, reverse_entries, pa
 
 
 @njit(cache=True, inline="always")
-def _keep_contact(i, partner, overlap, sp0, sp1, sp2, deepest, used, overflow, partner_new,
+def _keep_contact(partner, overlap, sp0, sp1, sp2, deepest, used, overflow, partner_new,
                   spring_new):
-    """Record an active contact of particle i: its spring in the next free history slot (or
-    count it as an overflow), and the deepest overlap so far. Returns (deepest, used, overflow)."""
+    """Record an active contact: its spring in the next history slot (or count it as an
+    overflow if none is left), and the deepest overlap so far. Returns (deepest, used,
+    overflow)."""
     if overlap > deepest:
         deepest = overlap
-    if used < partner_new.shape[1]:
-        partner_new[i, used] = partner
-        spring_new[i, used, 0] = sp0
-        spring_new[i, used, 1] = sp1
-        spring_new[i, used, 2] = sp2
+    if used < MAX_CONTACTS_PER_BEAD:
+        partner_new[used] = partner
+        spring_new[used, 0] = sp0
+        spring_new[used, 1] = sp1
+        spring_new[used, 2] = sp2
         used += 1
     else:
         overflow += 1
@@ -645,16 +678,17 @@ def _keep_contact(i, partner, overlap, sp0, sp1, sp2, deepest, used, overflow, p
 @njit(cache=True, inline="always")
 def _particle_contacts(
     i, position, velocity, angular_velocity, radius, contact_law, walls, dt, neighbour_offsets,
-    neighbours, old_partner, old_spring, old_count, partner_new, spring_new, record, chunk_end,
+    neighbours, old_partner, old_spring, partner_new, spring_new, record, chunk_end,
     pair_force, pair_in_contact, wall_force, wall_in_contact, deferred, contact_force,
     contact_torque,
 ):
     """The contacts of particle i: its pairs (those it owns) and its walls. Adds each share to
     the force and torque of i (which already hold what its lower-index partners gave) and the
     pair's opposite share to the partner, or, for a partner at or beyond chunk_end, marks it
-    deferred; with ``record`` every share also goes into pair_force/wall_force. Writes the new
-    history row of i (from the old row's old_count slots in old_partner/old_spring); returns
-    (deepest overlap, contacts without a slot, slots used, pairs in contact)."""
+    deferred; with ``record`` every share also goes into pair_force/wall_force. Writes the
+    contacts of i to partner_new/spring_new, their springs continued from old_partner/
+    old_spring (its contacts of the last call); returns (deepest overlap, contacts without a
+    slot, slots used, pairs in contact)."""
     (normal_stiffness, normal_damping_pair, normal_damping_wall, tangential_stiffness,
      tangential_damping_pair, tangential_damping_wall, friction) = contact_law
     axis_x, axis_y, wall_radius, z_floor, z_ceiling = walls
@@ -702,7 +736,7 @@ def _particle_contacts(
         vcx = (vi0 - velocity[j, 0]) + (sy * nz_ - sz * ny_)
         vcy = (vi1 - velocity[j, 1]) + (sz * nx_ - sx * nz_)
         vcz = (vi2 - velocity[j, 2]) + (sx * ny_ - sy * nx_)
-        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, old_count, j)
+        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, j)
         a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
             nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
             normal_stiffness, normal_damping_pair, tangential_stiffness,
@@ -732,7 +766,7 @@ def _particle_contacts(
             pair_force[s, 4] = b1
             pair_force[s, 5] = b2
         pairs += 1
-        deepest, used, overflow = _keep_contact(i, j, overlap, sp0, sp1, sp2, deepest, used,
+        deepest, used, overflow = _keep_contact(j, overlap, sp0, sp1, sp2, deepest, used,
                                                 overflow, partner_new, spring_new)
     # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
     for wall in range(3):
@@ -769,7 +803,7 @@ def _particle_contacts(
         vcx = vi0 + radius * (wi1 * nz_ - wi2 * ny_)
         vcy = vi1 + radius * (wi2 * nx_ - wi0 * nz_)
         vcz = vi2 + radius * (wi0 * ny_ - wi1 * nx_)
-        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, old_count, code)
+        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, code)
         a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
             nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
             normal_stiffness, normal_damping_wall, tangential_stiffness,
@@ -789,7 +823,7 @@ def _particle_contacts(
             wall_force[i, wall, 3] = b0
             wall_force[i, wall, 4] = b1
             wall_force[i, wall, 5] = b2
-        deepest, used, overflow = _keep_contact(i, code, overlap, sp0, sp1, sp2, deepest, used,
+        deepest, used, overflow = _keep_contact(code, overlap, sp0, sp1, sp2, deepest, used,
                                                 overflow, partner_new, spring_new)
     contact_force[i, 0] = fx
     contact_force[i, 1] = fy

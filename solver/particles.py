@@ -193,14 +193,16 @@ class ParticleState:
     previous_acceleration: (N, 3) dv/dt over the last fluid step (for the added-mass reaction in
     F_h, physics.md 3.4).
     contact_force, contact_torque: (N, 3) from the last contact evaluation.
-    contact_partner (N, S) int64, contact_spring (N, S, 3) and contact_history_count (N,) int8:
-    the tangential history, one slot per active contact keyed by partner id (walls:
-    collisions.WALL_*); row i has contact_history_count[i] slots in use, the rest are stale.
-    A pair of beads is kept once, in the row of its lower index, with the spring of that side.
+    history_start (N,) int64, contact_history_count (N,) int8, contact_partner (M,) int64 and
+    contact_spring (M, 3): the tangential history, compact: bead i's contacts are the
+    contact_history_count[i] slots from history_start[i], keyed by partner id (walls:
+    collisions.WALL_*); ``contact_history(i)`` reads them. A pair of beads is kept once, with
+    its lower index, and the spring of that side.
     """
 
     # arrays that carry nothing from one call to the next (checkpoints leave them out)
-    SCRATCH = ("pair_force", "pair_in_contact", "wall_force", "wall_in_contact", "deferred")
+    SCRATCH = ("pair_force", "pair_in_contact", "wall_force", "wall_in_contact", "deferred",
+               "partner_next", "spring_next")
 
     def __init__(self, position, velocity=None, angular_velocity=None):
         position = np.array(position, dtype=np.float64, order="C")
@@ -213,10 +215,13 @@ class ParticleState:
         self.previous_acceleration = np.zeros((n, 3))
         self.contact_force = np.zeros((n, 3))
         self.contact_torque = np.zeros((n, 3))
-        s = collisions.CONTACT_SLOTS
-        self.contact_partner = np.zeros((n, s), dtype=np.int64)
-        self.contact_spring = np.zeros((n, s, 3))
+        self.history_start = np.zeros(n, dtype=np.int64)
         self.contact_history_count = np.zeros(n, dtype=collisions.HISTORY_COUNT_DTYPE)
+        self.contact_partner = np.zeros(0, dtype=np.int64)
+        self.contact_spring = np.zeros((0, 3))
+        # the kernel writes the new history here; swapped with the two above after each call
+        self.partner_next = np.zeros(0, dtype=np.int64)
+        self.spring_next = np.zeros((0, 3))
         # half Verlet neighbour list (collisions.build_neighbour_list) and its transpose
         # (collisions.reverse_neighbour_list), rebuilt on demand
         self.neighbour_offsets = np.zeros(n + 1, dtype=np.int64)
@@ -254,7 +259,7 @@ class ParticleState:
 
     # per-particle arrays that carry state from one step to the next (reorder permutes them)
     _PER_PARTICLE = ("position", "velocity", "angular_velocity", "previous_acceleration",
-                     "contact_force", "contact_torque", "contact_partner", "contact_spring",
+                     "contact_force", "contact_torque", "history_start",
                      "contact_history_count", "neighbour_reference", "particle_id")
 
     def reorder(self, order):
@@ -274,23 +279,36 @@ class ParticleState:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
         new_index = np.empty(n, dtype=np.int64)
         new_index[order] = np.arange(n, dtype=np.int64)
-        dropped = collisions.relabel_history(self.contact_partner, self.contact_spring,
-                                             self.contact_history_count, new_index)
-        if dropped:
-            logger.warning("%d contacts lost their tangential history in the relabelling (no "
-                           "free slot in the row of their new lower index)", dropped)
+        (self.history_start, self.contact_history_count, self.contact_partner,
+         self.contact_spring) = collisions.relabel_history(
+            self.history_start, self.contact_history_count, self.contact_partner,
+            self.contact_spring, new_index, self.contact_partner.shape[0])
         self.neighbour_cutoff = -1.0  # the list holds old labels: rebuild it
 
-    def keep_upper_pairs(self):
-        """Bring a neighbour list and history that hold every pair twice (the format before
-        2026-12-17) to one entry per pair, in the row of its lower index, and rebuild the
-        list's transpose. Order-preserving, and a no-op on the current format."""
+    def adopt_loaded_contacts(self):
+        """Bring a neighbour list and contact history loaded from a checkpoint to the current
+        format, order-preserving, and rebuild the list's transpose. Earlier formats: before
+        2026-12-17 every pair was held twice (in both beads' list and history rows, springs
+        exactly negated): the lower index's copy is kept; until the third session of that day
+        the history had 16 fixed slots per bead: it is made compact. A no-op on the current
+        format."""
         self.neighbour_offsets, self.neighbours = collisions.upper_half_list(
             self.neighbour_offsets, self.neighbours)
-        collisions.drop_lower_partners(self.contact_partner, self.contact_spring,
-                                       self.contact_history_count)
+        if self.contact_partner.ndim == 2:  # fixed slots per bead
+            collisions.drop_lower_partners(self.contact_partner, self.contact_spring,
+                                           self.contact_history_count)
+            self.history_start, self.contact_partner, self.contact_spring = \
+                collisions.history_from_slots(self.contact_partner, self.contact_spring,
+                                              self.contact_history_count,
+                                              _history_capacity(self))
         self.reverse_offsets, self.reverse_entries = collisions.reverse_neighbour_list(
             self.neighbour_offsets, self.neighbours)
+
+    def contact_history(self, i):
+        """(partner ids, springs (k, 3)) of bead i's contacts in the history (copies)."""
+        first, used = self.history_start[i], self.contact_history_count[i]
+        return (self.contact_partner[first:first + used].copy(),
+                self.contact_spring[first:first + used].copy())
 
     def mark_moved(self):
         """Call after changing position/velocity by hand: contact forces are re-evaluated."""
@@ -299,8 +317,7 @@ class ParticleState:
     def contacts(self):
         """Active contacts as a set of (i, partner) (partner < 0: a wall; a pair once, with
         i < partner), from the history."""
-        return {(i, int(q)) for i, row in enumerate(self.contact_partner)
-                for q in row[:self.contact_history_count[i]]}
+        return {(i, int(q)) for i in range(self.n) for q in self.contact_history(i)[0]}
 
 
 class ContactDiagnostics(NamedTuple):
@@ -363,10 +380,32 @@ def _update_neighbour_list(state, params):
     state.neighbour_builds += 1
 
 
+def _history_capacity(state):
+    """Slots the kernel may need: every listed pair and three walls per bead."""
+    return state.neighbours.shape[0] + 3 * state.n
+
+
+def _size_history(state):
+    """Both history buffers hold at least _history_capacity slots (grown with headroom, the
+    contacts in use kept where they are)."""
+    need = _history_capacity(state)
+    if state.partner_next.shape[0] < need or state.contact_partner.shape[0] < need:
+        size = max(need + need // 4, state.contact_partner.shape[0])
+        partner = np.zeros(size, dtype=np.int64)
+        spring = np.zeros((size, 3))
+        used = state.contact_partner.shape[0]
+        partner[:used] = state.contact_partner
+        spring[:used] = state.contact_spring
+        state.contact_partner, state.contact_spring = partner, spring
+        state.partner_next = np.zeros(size, dtype=np.int64)
+        state.spring_next = np.zeros((size, 3))
+
+
 def _evaluate_contacts(state, params, walls, dt, chunk_diagnostics):
     """Contact forces at the current positions (springs advanced by dt); fills
     chunk_diagnostics, (threads, 3): deepest overlap, slot overflows, contacts per chunk."""
     _update_neighbour_list(state, params)
+    _size_history(state)
     if chunk_diagnostics.shape[0] > 1:
         _size_record_scratch(state)
     law = (params.normal_stiffness, params.normal_damping_pair, params.normal_damping_wall,
@@ -377,11 +416,13 @@ def _evaluate_contacts(state, params, walls, dt, chunk_diagnostics):
     collisions.contact_forces_kernel(
         state.position, state.velocity, state.angular_velocity, params.radius, law,
         wall_geometry, dt, state.neighbour_offsets, state.neighbours, state.reverse_offsets,
-        state.reverse_entries, state.contact_partner, state.contact_spring,
-        state.contact_history_count, state.pair_force, state.pair_in_contact,
-        state.wall_force, state.wall_in_contact, state.deferred, state.contact_force,
-        state.contact_torque, chunk_diagnostics,
+        state.reverse_entries, state.history_start, state.contact_history_count,
+        state.contact_partner, state.contact_spring, state.partner_next, state.spring_next,
+        state.pair_force, state.pair_in_contact, state.wall_force, state.wall_in_contact,
+        state.deferred, state.contact_force, state.contact_torque, chunk_diagnostics,
     )
+    state.contact_partner, state.partner_next = state.partner_next, state.contact_partner
+    state.contact_spring, state.spring_next = state.spring_next, state.contact_spring
 
 
 def _size_record_scratch(state):

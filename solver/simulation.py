@@ -300,9 +300,8 @@ class FluidizedBed:
         if "particle_contact_history_count" not in s:
             # a checkpoint written before 2026-12-17: its history rows end at the first -1
             st.contact_history_count = collisions.history_count_from_terminated_rows(st.contact_partner)
-        # a checkpoint written before 2026-12-17 holds every pair twice (list and history):
-        # keep the lower index's copy. A no-op on the current format; rebuilds the transpose
-        st.keep_upper_pairs()
+        # earlier formats of the list and history (ParticleState.adopt_loaded_contacts)
+        st.adopt_loaded_contacts()
         cp.phi[...] = s["phi"]
         cp.phi_previous[...] = s["phi_previous"]
         cp.material_acceleration_filtered[...] = s["material_acceleration_filtered"]

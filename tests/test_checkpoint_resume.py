@@ -102,7 +102,7 @@ def test_checkpoint_of_the_terminated_history_format_loads_with_its_contacts():
         bed.step()
     st = bed.particles
     assert len(st.contacts()) > 30
-    old = {k: np.array(v, copy=True) for k, v in bed.state_arrays().items()}
+    old = _fixed_slot_history({k: np.array(v, copy=True) for k, v in bed.state_arrays().items()})
     rows, used = old["particle_contact_partner"], old.pop("particle_contact_history_count")
     rows[np.arange(rows.shape[1]) >= used[:, None]] = -1
     # the second history buffer and the per-bead diagnostics of that format
@@ -133,16 +133,15 @@ def test_checkpoint_with_every_pair_twice_loads_with_each_pair_once():
     st = bed.particles
     pairs = [(i, q) for i, q in st.contacts() if q >= 0]
     assert len(pairs) > 15
-    old = {k: np.array(v, copy=True) for k, v in bed.state_arrays().items()
-           if not k.startswith("particle_reverse_")}
+    old = _fixed_slot_history({k: np.array(v, copy=True) for k, v in bed.state_arrays().items()
+                               if not k.startswith("particle_reverse_")})
     partner, spring = old["particle_contact_partner"], old["particle_contact_spring"]
     count = old["particle_contact_history_count"]
     for i in range(st.n):  # the partner's copy of every pair, spring negated
-        for s in range(st.contact_history_count[i]):
-            q = st.contact_partner[i, s]
+        for q, xi in zip(*st.contact_history(i)):
             if q >= 0:
                 partner[q, count[q]] = i
-                spring[q, count[q]] = -st.contact_spring[i, s]
+                spring[q, count[q]] = -xi
                 count[q] += 1
     rows = [list(st.neighbours[st.neighbour_offsets[i]:st.neighbour_offsets[i + 1]])
             for i in range(st.n)]
@@ -158,8 +157,8 @@ def test_checkpoint_with_every_pair_twice_loads_with_each_pair_once():
     rs = resumed.particles
     assert rs.contacts() == st.contacts()
     assert np.array_equal(rs.contact_history_count, st.contact_history_count)
-    used = np.arange(rs.contact_partner.shape[1]) < st.contact_history_count[:, None]
-    assert np.array_equal(rs.contact_spring[used], st.contact_spring[used])
+    for i in range(st.n):
+        assert all(np.array_equal(a, b) for a, b in zip(rs.contact_history(i), st.contact_history(i)))
     assert np.array_equal(rs.neighbours, st.neighbours)
     assert np.array_equal(rs.reverse_entries, st.reverse_entries)
     for _ in range(5):
@@ -167,3 +166,15 @@ def test_checkpoint_with_every_pair_twice_loads_with_each_pair_once():
         resumed.step()
     assert np.array_equal(resumed.particles.position, bed.particles.position)
     assert np.array_equal(resumed.fluid.velocity, bed.fluid.velocity)
+
+
+def _fixed_slot_history(arrays):
+    """State arrays with the contact history in 16 fixed slots per bead, the format of
+    checkpoints written before 2026-12-17 (third session), instead of compact."""
+    from solver.collisions import history_slots
+
+    start = arrays.pop("particle_history_start")
+    count = arrays["particle_contact_history_count"]
+    arrays["particle_contact_partner"], arrays["particle_contact_spring"] = history_slots(
+        start, count, arrays["particle_contact_partner"], arrays["particle_contact_spring"], 16)
+    return arrays

@@ -21,8 +21,7 @@ def impact(tan_theta, v_n=1e-3, steps=40, record=None):
     for _ in range(steps):
         advance_particles(state, DRY, FLOOR, None)
         if record is not None:
-            used = state.contact_history_count[0]
-            record.append((state.contact_partner[0, :used].copy(), state.contact_spring[0, :used].copy()))
+            record.append(state.contact_history(0))
     return state
 
 

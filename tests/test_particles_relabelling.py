@@ -59,8 +59,8 @@ def _springs_by_original_ids(state, ids):
     """{(id, partner id or wall): spring seen from the lower id} of a state's history."""
     springs = {}
     for i in range(state.n):
-        for s, q in enumerate(state.contact_partner[i, :state.contact_history_count[i]]):
-            a, b, xi = int(ids[i]), int(q), state.contact_spring[i, s].copy()
+        for q, xi in zip(*state.contact_history(i)):
+            a, b = int(ids[i]), int(q)
             if b >= 0:
                 b = int(ids[b])
                 if b < a:
