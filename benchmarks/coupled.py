@@ -8,9 +8,10 @@ Usage: python benchmarks/coupled.py [--json FILE] [--steps 20] [--threads N] [--
 By default it times the freshly packed paper bed, at rest: few contacts, and no Verlet-list
 build in the timed steps. ``--checkpoint`` times the bed of a real run instead, from the
 checkpoint file a run writes next to its result (``U*.nc.checkpoint.npz``, deleted when the
-run finishes; the run's own config is read from the file). Measured 2026-12-16 on the 8 cm/s
-run at t = 1.0 s (phi_bed 0.38, moving): the DEM phase was 31 ms against 11 at rest, the
-other phases unchanged, with 0.72 contacts per bead and a list build every 7.5 steps.
+run finishes; the run's own config is read from the file). Measured 2026-12-17 on the 8 cm/s
+run at t = 0.86 s (1 contact per bead, a list build every ~9 steps), 1 thread: the DEM phase
+8.6 ms against 4.2 at rest, the other phases about the same, the mean step 1.28 times the
+resting bed's (docs/performance.md).
 """
 
 from __future__ import annotations
