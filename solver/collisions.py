@@ -9,9 +9,10 @@ port can follow it one thread per particle:
   of its lower index, built from a cell list (cells of edge 2 r_p + skin over the particles'
   bounding box, counting sort on the cell index, O(N + cells)) and rebuilt by the caller only
   when a particle has moved skin/2 since the last build. A pair closer than one cell edge lies
-  in the 27 surrounding cells. Measured here: with the cell list searched every sub-step, ~21
-  candidates per bead at phi = 0.4 cost ~180 ns per bead (branchy loops over 9 short cell
-  columns); the Verlet list leaves ~5 per sub-step (both directions), ~2.5 in the half list.
+  in the 27 surrounding cells, and each pair is found once by searching the forward half of
+  them. Measured here: with the cell list searched every sub-step, ~21 candidates per bead at
+  phi = 0.4 cost ~180 ns per bead (branchy loops over 9 short cell columns); the Verlet list
+  leaves ~5 per sub-step (both directions), ~2.5 in the half list.
 * Each pair is evaluated once, by its owner (the lower index), which accumulates its own force
   and torque and writes the pair's values into the pair's list entry; a second pass gives
   each bead the pairs it is the partner of, through the list's transpose, in a fixed order.
@@ -364,44 +365,60 @@ def history_count_from_terminated_rows(partner):
     return count.astype(HISTORY_COUNT_DTYPE)
 
 
-# Neighbours a bead can have within 2 r_p + skin: ~9 at random close packing, 12-14 in a
-# crystalline cluster with the overlaps the paper's spring allows. A list build writes up to
-# this many per bead in one sweep; a bead with more makes the build take a second, exact sweep.
-NEIGHBOUR_CAPACITY = 32
+@njit(cache=True, inline="always")
+def _scan_cells(first, last, x0, x1, x2, sorted_position, cell_particles, cutoff_sq, out, start,
+                capacity, found):
+    """Candidates first..last-1 (cell order) closer than the cutoff to (x0, x1, x2): their ids
+    go to out[start + found:] while there is room; returns the updated count."""
+    for s in range(first, last):
+        dx = sorted_position[s, 0] - x0
+        dy = sorted_position[s, 1] - x1
+        dz = sorted_position[s, 2] - x2
+        if dx * dx + dy * dy + dz * dz < cutoff_sq:
+            if found < capacity:
+                out[start + found] = cell_particles[s]
+            found += 1
+    return found
 
 
 @njit(cache=True, inline="always")
-def _scan_neighbours(k, sorted_position, cell_particles, particle_cell, cell_start, dims,
-                     cutoff_sq, out, start, capacity):
-    """Partners of the bead i in cell-order slot k: every bead j > i closer than the cutoff, in
-    the 9 columns of 3 cells around its cell. Writes at most ``capacity`` of them to
+def _scan_forward(k, sorted_position, cell_particles, particle_cell, cell_start, dims,
+                  cutoff_sq, out, start, capacity):
+    """Partners of the bead in cell-order slot k among the cells after its own: the rest of
+    its cell and the cell above it in its column of cells, and the 3 cells around its height
+    in each of the 4 columns after its own, (ix, iy + 1) and (ix + 1, iy - 1 .. iy + 1). Every
+    pair closer than the cutoff (at most one cell edge) is then found exactly once, by the
+    bead that comes first in cell order. Writes at most ``capacity`` partner ids to
     out[start:], in a fixed order; returns how many there are."""
     ny = dims[1]
     nz = dims[2]
-    i = cell_particles[k]
     x0 = sorted_position[k, 0]
     x1 = sorted_position[k, 1]
     x2 = sorted_position[k, 2]
-    c = particle_cell[i]
+    c = particle_cell[cell_particles[k]]
     ix = c // (ny * nz)
     iy = (c // nz) % ny
     iz = c % nz
-    found = 0
-    for jx in range(max(ix - 1, 0), min(ix + 2, dims[0])):
-        for jy in range(max(iy - 1, 0), min(iy + 2, ny)):
-            base = (jx * ny + jy) * nz
-            for s in range(cell_start[base + max(iz - 1, 0)], cell_start[base + min(iz + 2, nz)]):
-                j = cell_particles[s]
-                if j <= i:  # each pair once, in the row of its lower index
-                    continue
-                dx = sorted_position[s, 0] - x0
-                dy = sorted_position[s, 1] - x1
-                dz = sorted_position[s, 2] - x2
-                if dx * dx + dy * dy + dz * dz < cutoff_sq:
-                    if found < capacity:
-                        out[start + found] = j
-                    found += 1
+    base = (ix * ny + iy) * nz
+    found = _scan_cells(k + 1, cell_start[base + min(iz + 2, nz)], x0, x1, x2, sorted_position,
+                        cell_particles, cutoff_sq, out, start, capacity, 0)
+    for column in range(4):
+        jx = ix if column == 0 else ix + 1
+        jy = iy + 1 if column == 0 else iy + column - 2
+        if jx >= dims[0] or jy < 0 or jy >= ny:
+            continue
+        base = (jx * ny + jy) * nz
+        found = _scan_cells(cell_start[base + max(iz - 1, 0)], cell_start[base + min(iz + 2, nz)],
+                            x0, x1, x2, sorted_position, cell_particles, cutoff_sq, out, start,
+                            capacity, found)
     return found
+
+
+# Partners a bead finds in the forward half of its cell neighbourhood (2 r_p + skin): ~2.5 in
+# a random close packing, ~7 in a crystalline cluster with the overlaps the paper's spring
+# allows. A list build writes up to this many per bead in one sweep; a bead with more makes
+# the build take a second sweep with room for the most.
+NEIGHBOUR_CAPACITY = 16
 
 
 @njit(parallel=True, cache=True)
@@ -411,12 +428,14 @@ def build_neighbour_list(position, cutoff, capacity=NEIGHBOUR_CAPACITY):
     where it is the partner).
 
     Returns (offsets (N + 1,), neighbours): the partners of i are
-    neighbours[offsets[i]:offsets[i + 1]], in the order of the cell search. Cells of edge
-    ``cutoff``; one parallel sweep over the particles in cell order finds the partners and
-    writes them to ``capacity`` slots per particle, which are then packed. Only when some
-    particle has more than ``capacity`` partners is a second sweep made, writing straight into
-    the packed list (the same list either way). Linear in N. Measured (paper bed, 45 000 beads,
-    1 thread): the candidate scan is ~97 % of a build, so one sweep instead of two halves it."""
+    neighbours[offsets[i]:offsets[i + 1]], in a fixed order. Cells of edge ``cutoff``; one
+    parallel sweep over the particles in cell order finds every pair once, from the bead
+    first in cell order, searching only the forward half of its 27 cells (``_scan_forward``),
+    into ``capacity`` slots per bead (a second sweep with room for the most if some bead found
+    more); a serial counting sort then files each pair under its lower index. Linear in N.
+    Measured (8 cm/s paper bed at t = 0.86 s, 45 000 beads, alternated, min of 10): 15.8 ms
+    at 1 thread and 8.9 at 2 searching all 27 cells for the partners j > i, against 9.2 and
+    6.5 ms this way."""
     n = position.shape[0]
     origin, dims, cell_start, cell_particles, particle_cell = build_cell_list(position, cutoff)
     cutoff_sq = cutoff * cutoff
@@ -426,27 +445,37 @@ def build_neighbour_list(position, cutoff, capacity=NEIGHBOUR_CAPACITY):
         i = cell_particles[k]
         for d in range(3):
             sorted_position[k, d] = position[i, d]
-    counts = np.zeros(n, dtype=np.int64)
+    found = np.zeros(n, dtype=np.int64)
     slots = np.empty(n * capacity, dtype=np.int64)
     for k in prange(n):
-        i = cell_particles[k]
-        counts[i] = _scan_neighbours(k, sorted_position, cell_particles, particle_cell,
-                                     cell_start, dims, cutoff_sq, slots, i * capacity, capacity)
-    offsets = np.zeros(n + 1, dtype=np.int64)
+        found[k] = _scan_forward(k, sorted_position, cell_particles, particle_cell, cell_start,
+                                 dims, cutoff_sq, slots, k * capacity, capacity)
     most = 0
-    for i in range(n):
-        offsets[i + 1] = offsets[i] + counts[i]
-        most = max(most, counts[i])
-    neighbours = np.empty(offsets[n], dtype=np.int64)
-    if most <= capacity:
-        for i in prange(n):
-            for m in range(counts[i]):
-                neighbours[offsets[i] + m] = slots[i * capacity + m]
-    else:
+    for k in range(n):
+        most = max(most, found[k])
+    if most > capacity:
+        capacity = most
+        slots = np.empty(n * capacity, dtype=np.int64)
         for k in prange(n):
-            i = cell_particles[k]
-            _scan_neighbours(k, sorted_position, cell_particles, particle_cell, cell_start, dims,
-                             cutoff_sq, neighbours, offsets[i], counts[i])
+            _scan_forward(k, sorted_position, cell_particles, particle_cell, cell_start, dims,
+                          cutoff_sq, slots, k * capacity, capacity)
+    # each pair under its lower index, in the order found
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    for k in range(n):
+        i = cell_particles[k]
+        for m in range(found[k]):
+            offsets[min(i, slots[k * capacity + m]) + 1] += 1
+    for i in range(n):
+        offsets[i + 1] += offsets[i]
+    fill = offsets[:n].copy()
+    neighbours = np.empty(offsets[n], dtype=np.int64)
+    for k in range(n):
+        i = cell_particles[k]
+        for m in range(found[k]):
+            j = slots[k * capacity + m]
+            lower = min(i, j)
+            neighbours[fill[lower]] = max(i, j)
+            fill[lower] += 1
     return offsets, neighbours
 
 
