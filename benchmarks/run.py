@@ -97,7 +97,9 @@ def main(argv=None):
           f"{'%.1f MLUPS, ours/lbmpy = %.2f' % (theirs, ratio) if theirs else why}")
     hours, runs, duration = campaign_hours(one["wall_s_per_simulated_s"])
     print(f"== projection: {runs} runs x {duration:g} s at {one['wall_s_per_simulated_s']:.0f} "
-          f"s wall per simulated s (1 thread each), 2 at a time: {hours:.1f} h")
+          f"s wall per simulated s (1 thread each), 2 at a time: {hours:.1f} h\n"
+          f"   (from the freshly packed bed at rest: a fluidized one costs more per step, 1.28 "
+          f"times on 2026-12-17; `benchmarks/coupled.py --checkpoint` times a real run's bed)")
     figures = {
         "fluid_roofline_fraction_f64": fluid["fluid_roofline_fraction_f64"],
         "fluid_vs_lbmpy_ratio": ratio,
