@@ -16,6 +16,8 @@ The weights are computed once per fluid step (``trilinear_weights``) and reused 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
@@ -283,7 +285,8 @@ def _face_mass_flux(density, velocity, axis, ni, nj, nk, rho_u_own):
 
 
 @njit(cache=True, parallel=True)
-def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, inlet_plane, out):
+def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, inlet_plane, out,
+                       k_first=0, k_end=-1):
     """f_phi = rho/(1 - phi) (dphi/dt + u . grad phi), P3.1 with the corrected sign (section 11.1),
     discretised so that the fluid's volume sum_n (1 - phi_n) rho_n is conserved by the discrete
     fluxes, not only in the continuum limit.
@@ -320,12 +323,17 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, in
     2.5 cm/s; with the plane's flux the paper bed stays within 0.3 % of rho_0 and the small bed
     carries 0.988 U and 0.956 U (at 15.25 cm/s: 1.007 U against 1.018). Giving the face only
     its half (no transfer) lost a quarter of the flux, 0.73-0.77 U, with either flux.
+
+    Only the layers k_first <= k < k_end are computed (k_end -1: to the top), the others keep
+    their values: ``active_layers`` gives a slab outside which the source is zero.
     """
     nx, ny, nz = phi.shape
+    if k_end < 0:
+        k_end = nz
     for pi in prange(nx):
         i = np.int64(pi)  # prange indices are unsigned: mixed with signed ints they turn float
         for j in range(ny):
-            for k in range(nz):
+            for k in range(k_first, k_end):
                 if solid[i, j, k] or k <= inlet_plane:
                     out[i, j, k] = 0.0
                     continue
@@ -401,7 +409,8 @@ NODE_SOLIDS_FRACTION = 9
 
 @njit(cache=True, parallel=True)
 def vorticity_and_material_acceleration(velocity, velocity_previous, phi, solid, periodic,
-                                        material_acceleration, node_fields, filter_weight=1.0):
+                                        material_acceleration, node_fields, filter_weight=1.0,
+                                        k_first=0, k_end=-1):
     """Nodal w = curl u and Du/Dt = (u^n - u^(n-1)) + (u^n . grad) u^n by central differences
     (P3.5), written with what the beads gather into one record per node.
 
@@ -412,14 +421,20 @@ def vorticity_and_material_acceleration(velocity, velocity_previous, phi, solid,
     ``node_fields`` (n_nodes, NODE_FIELDS), row (i ny + j) nz + k: (u^n + u^(n-1))/2, w, the
     (filtered) Du/Dt and phi of the node. The beads' gather reads one 80-byte record per corner
     instead of one value from each of 13 arrays: measured on the paper bed, 1 thread, 2.4 ms
-    against 6.0 for the gather from the separate fields (docs/performance.md)."""
+    against 6.0 for the gather from the separate fields (docs/performance.md).
+
+    Only the layers k_first <= k < k_end are computed (k_end -1: to the top): the beads read
+    the records of their own corners only, and ``active_layers`` keeps a margin around them in
+    which the average keeps running."""
     relax = filter_weight != 1.0
     nx, ny, nz = solid.shape
+    if k_end < 0:
+        k_end = nz
     for i in prange(nx):
         iu, idn, sx = _difference_indices(i, nx, periodic[0])
         for j in range(ny):
             ju, jdn, sy = _difference_indices(j, ny, periodic[1])
-            for k in range(nz):
+            for k in range(k_first, k_end):
                 row = (np.int64(i) * ny + j) * nz + k
                 if solid[i, j, k]:
                     for d in range(3):
@@ -501,7 +516,7 @@ def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration,
 
 
 @njit(cache=True, parallel=True)
-def momentum_to_force(momentum, phi, solid, periodic, share, force):
+def momentum_to_force(momentum, phi, solid, periodic, share, force, k_first=0, k_end=-1):
     """Diffuse the back-coupling momentum over face neighbours, conserving it exactly, and
     return it as a force density: F_n = G'_n / (1 - phi_n), 0 on solid nodes.
 
@@ -520,15 +535,20 @@ def momentum_to_force(momentum, phi, solid, periodic, share, force):
     so there is no branch per face and component (paper grid, 1 thread: 2.8 ms against 4.4
     for the face-by-face differences, the min of 30 interleaved calls; the results differ by
     1e-15). Spreading G and dividing once here, instead of spreading F and converting it to G
-    and back, saves a pass over the grid and a division per bead corner."""
+    and back, saves a pass over the grid and a division per bead corner.
+
+    Only the layers k_first <= k < k_end are computed (k_end -1: to the top), the others keep
+    their values: ``active_layers`` gives a slab outside which G, and so the force, is zero."""
     nc, nx, ny, nz = momentum.shape
+    if k_end < 0:
+        k_end = nz
     for i in prange(nx):
         ip = _step_index(i, 1, nx, periodic[0])
         im = _step_index(i, -1, nx, periodic[0])
         for j in range(ny):
             jp = _step_index(j, 1, ny, periodic[1])
             jm = _step_index(j, -1, ny, periodic[1])
-            for k in range(nz):
+            for k in range(k_first, k_end):
                 if solid[i, j, k]:
                     for c in range(nc):
                         force[c, i, j, k] = 0.0
@@ -567,6 +587,34 @@ def momentum_to_force(momentum, phi, solid, periodic, share, force):
                         neighbours += momentum[c, i, j, km]
                     force[c, i, j, k] = (keep * momentum[c, i, j, k]
                                          + share * neighbours) * inv_fraction
+
+
+def bead_layers(z):
+    """The lattice layers (first, end) the trilinear weights of beads at heights z can touch
+    (floor(z) and the layer above, one more each way for the renormalisation next to the
+    excluded inlet layers)."""
+    if z.size == 0:
+        return 0, 0
+    return int(math.floor(float(z.min()))) - 1, int(math.floor(float(z.max()))) + 3
+
+
+def active_layers(layers_now, layers_before, margin, nz, periodic_z):
+    """The slab of layers (k_first, k_end) the coupling's grid passes cover in a step: the
+    layers the beads touch now and touched in the step before (phi^n and phi^(n-1)), widened by
+    ``margin``. Outside it, phi, phi^(n-1), the reaction momentum and so the mass source and
+    the force are zero and stay as the last pass left them (zero: a layer leaves the slab only
+    ``margin`` layers away from every bead), and the beads read no node there. The whole
+    column when ``margin`` < 0, z is periodic, or the beads' layers moved by more than
+    margin / 2 in one step (a bead never does: that is a blow-up).
+
+    Measured on the 8 cm/s paper bed (beads below layer 20 of 128): the four passes (mass
+    source, fields, force, zeroing) took 4.7 ms a step over the whole pipe."""
+    if margin < 0 or periodic_z:
+        return 0, nz
+    (lo_now, hi_now), (lo_before, hi_before) = layers_now, layers_before
+    if max(abs(lo_now - lo_before), abs(hi_now - hi_before)) > margin // 2:
+        return 0, nz
+    return max(0, min(lo_now, lo_before) - margin), min(nz, max(hi_now, hi_before) + margin)
 
 
 class CouplingWorkspace:

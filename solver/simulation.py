@@ -129,6 +129,10 @@ class FluidizedBed:
         # u^(n-1) = u^n at the start (no spurious Du/Dt); from then on the fluid's second
         # velocity buffer holds it: the velocity each step read for its finite-difference strain
         self.fluid.previous_velocity[...] = self.fluid.velocity
+        # the slab of layers the coupling's grid passes cover (coupling.active_layers)
+        self.coupling_layer_margin = COUPLING_LAYER_MARGIN
+        self._bead_layers = coupling.bead_layers(self.particles.position[:, 2])
+        self.active_layers = (0, geometry.solid_mask.shape[2])
 
     # ------------------------------------------------------------------ one fluid step
     def step(self):
@@ -151,6 +155,12 @@ class FluidizedBed:
                 self.sort_particles()
             self.coupling.update_weights(self.particles.position)
             self.coupling.deposit(self.volume)
+        now = coupling.bead_layers(self.particles.position[:, 2])
+        self.active_layers = coupling.active_layers(now, self._bead_layers,
+                                                    self.coupling_layer_margin,
+                                                    self.coupling.phi.shape[2],
+                                                    bool(self.coupling.periodic[2]))
+        self._bead_layers = now
 
     def sort_particles(self):
         """Relabel the beads in the lattice's memory order (``coupling.cell_order``).
@@ -169,7 +179,8 @@ class FluidizedBed:
         # (2) f_phi = rho/(1-phi) D phi/Dt (P3.1, corrected sign)
         fl, cp = self.fluid, self.coupling
         coupling.volume_mass_source(cp.phi, cp.phi_previous, fl.velocity, fl.density, cp.solid,
-                                    cp.periodic, cp.inlet_plane, fl.mass_source)
+                                    cp.periodic, cp.inlet_plane, fl.mass_source,
+                                    *self.active_layers)
 
     def _fields(self):
         # (3a) nodal curl u and Du/Dt.
@@ -185,7 +196,7 @@ class FluidizedBed:
         coupling.vorticity_and_material_acceleration(fl.velocity, fl.previous_velocity, cp.phi,
                                                      cp.solid, cp.periodic,
                                                      cp.material_acceleration_filtered,
-                                                     cp.node_fields, weight)
+                                                     cp.node_fields, weight, *self.active_layers)
 
     def _interpolate(self):
         # (3b) fluid quantities at the particle centres, same weights as the deposit (P3.5)
@@ -222,11 +233,12 @@ class FluidizedBed:
                                 self.reaction_buffer)
         # the reaction as momentum G = (1 - phi) F, smoothed (share 0: none), then divided by
         # (1 - phi) once into the fluid's force density
-        cp.force_scratch[...] = 0.0
+        k_first, k_end = self.active_layers
+        cp.force_scratch[..., k_first:k_end] = 0.0  # zero outside: see coupling.active_layers
         coupling.spread_reaction_momentum(cp.nodes, cp.weights, self.reaction_buffer,
                                           cp.force_scratch)
         coupling.momentum_to_force(cp.force_scratch, cp.phi, cp.excluded, cp.periodic,
-                                   self.coupling_smoothing, fl.force)
+                                   self.coupling_smoothing, fl.force, k_first, k_end)
 
     def _dem(self):
         # (6) DEM sub-steps with the fluid forces frozen
@@ -270,6 +282,7 @@ class FluidizedBed:
                if isinstance(v, (np.ndarray, bool, int, float)) and k not in st.SCRATCH},
             "phi": cp.phi, "phi_previous": cp.phi_previous,
             "material_acceleration_filtered": cp.material_acceleration_filtered,
+            "bead_layers": np.array(self._bead_layers),
         }
 
     def load_state_arrays(self, s):
@@ -305,8 +318,18 @@ class FluidizedBed:
         cp.phi[...] = s["phi"]
         cp.phi_previous[...] = s["phi_previous"]
         cp.material_acceleration_filtered[...] = s["material_acceleration_filtered"]
+        # without the last step's bead layers (checkpoints before 2026-12-17, fourth session)
+        # the next step's passes cover the whole column
+        nz = cp.phi.shape[2]
+        self._bead_layers = (tuple(int(k) for k in s["bead_layers"]) if "bead_layers" in s
+                             else (-nz, 2 * nz))
         cp.update_weights(st.position)
 
+
+# layers the coupling's grid passes cover beyond the beads' own (coupling.active_layers): the
+# filtered Du/Dt keeps its 25-step average running there, and a bead needs thousands of steps
+# to cross them
+COUPLING_LAYER_MARGIN = 8
 
 # per-particle arrays that checkpoints written before 2026-12-17 still hold: contact
 # diagnostics (the contact kernel now reduces them per thread chunk) and the second history
