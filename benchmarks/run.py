@@ -36,7 +36,15 @@ import lbm  # noqa: E402
 
 
 def lbmpy_mlups(shape=(28, 28, 128), repeats=5):
-    """MLUPS of lbmpy's generated D3Q19 SRT stream-collide kernel (None if lbmpy is absent)."""
+    """MLUPS of lbmpy's generated D3Q19 SRT stream-collide kernel, the best variant that runs
+    here: AVX-vectorized if the machine and lbmpy allow it, else lbmpy's scalar kernel; with
+    a note naming the variant, or (None, the reason) if lbmpy is absent or fails.
+
+    The populations are stored the way lbmpy's kernels expect them, one array per population
+    with x fastest ("fzyx"); the vectorized kernel is checked against the scalar one on the
+    same input before it is timed. (An earlier version of this benchmark handed lbmpy an
+    (x, y, z, q) array, with the populations fastest: the scalar kernel then ran at 10.9
+    MLUPS instead of 34, and the vectorized one gave wrong results.)"""
     try:
         from lbmpy import LBMConfig, LBStencil, Method, Stencil, create_lb_function
     except ImportError:
@@ -44,10 +52,34 @@ def lbmpy_mlups(shape=(28, 28, 128), repeats=5):
     try:
         config = LBMConfig(stencil=LBStencil(Stencil.D3Q19), method=Method.SRT,
                            relaxation_rate=1.9)
-        kernel = create_lb_function(lbm_config=config)
-        ghost = tuple(s + 2 for s in shape) + (19,)
-        src = np.random.default_rng(0).random(ghost)
-        dst = np.zeros_like(src)
+        scalar = create_lb_function(lbm_config=config)
+        ghost = tuple(s + 2 for s in shape)
+
+        def populations():
+            return np.zeros((19,) + ghost[::-1]).transpose(3, 2, 1, 0)
+
+        kernel, variant = scalar, "scalar"
+        try:
+            from pystencils import CreateKernelConfig, Target
+
+            options = CreateKernelConfig(target=Target.X86_AVX)
+            options.cpu.vectorize.enable = True
+            options.cpu.vectorize.assume_inner_stride_one = True
+            vectorized = create_lb_function(lbm_config=config, config=options)
+            src = populations()
+            src[...] = np.random.default_rng(0).random(src.shape)
+            expected, got = populations(), populations()
+            scalar(src=src, dst=expected)
+            vectorized(src=src, dst=got)
+            inner = (slice(1, -1),) * 3
+            if np.allclose(expected[inner], got[inner], rtol=1e-12, atol=1e-14):
+                kernel, variant = vectorized, "AVX-vectorized"
+            else:
+                variant = "scalar (the AVX kernel disagreed with it)"
+        except Exception as exc:  # no AVX, or another lbmpy API: time the scalar kernel
+            variant = f"scalar (no AVX kernel: {type(exc).__name__})"
+        src, dst = populations(), populations()
+        src[...] = np.random.default_rng(0).random(src.shape)
         kernel(src=src, dst=dst)
         times = []
         for _ in range(repeats):
@@ -56,7 +88,7 @@ def lbmpy_mlups(shape=(28, 28, 128), repeats=5):
                 kernel(src=src, dst=dst)
                 src, dst = dst, src
             times.append((time.perf_counter() - t) / 20)
-        return float(np.prod(shape) / np.median(times) / 1e6), None
+        return float(np.prod(shape) / np.median(times) / 1e6), f"lbmpy {variant} kernel"
     except Exception as exc:  # report, never hide: the figure is then null with the reason
         return None, f"lbmpy kernel failed: {type(exc).__name__}: {exc}"
 
@@ -94,7 +126,7 @@ def main(argv=None):
     theirs, why = lbmpy_mlups()
     ratio = ours / theirs if theirs else None
     print(f"lbmpy D3Q19 SRT, 28x28x128 (1 thread): "
-          f"{'%.1f MLUPS, ours/lbmpy = %.2f' % (theirs, ratio) if theirs else why}")
+          f"{'%.1f MLUPS (%s), ours/lbmpy = %.2f' % (theirs, why, ratio) if theirs else why}")
     hours, runs, duration = campaign_hours(one["wall_s_per_simulated_s"])
     print(f"== projection: {runs} runs x {duration:g} s at {one['wall_s_per_simulated_s']:.0f} "
           f"s wall per simulated s (1 thread each), 2 at a time: {hours:.1f} h\n"
