@@ -63,7 +63,11 @@ class ParticleParameters:
     "dry" (rho_p V_p; for collision verification without fluid).
     neighbour_skin: Verlet-list skin (lattice units); the list of pairs closer than 2 r_p + skin
     is rebuilt from a cell list whenever a bead has moved skin/2 (a numerical choice only: the
-    contacts found do not depend on it).
+    contacts found do not depend on it). 0.15: measured on the paper bed (DEM phase per step,
+    list builds included, 1 thread, 2026-12-17), against 0.1: 8 cm/s bed 9.58 against 9.80 ms,
+    22 cm/s bed (phi 0.12, a build every 3.5 steps with 0.1) 6.14 against 6.64, the freshly
+    packed bed at rest 4.34 against 4.12 (more list entries, no builds); 0.2 gained a little
+    more in the moving beds and lost 0.4 ms at rest.
     """
 
     radius: float = 0.258
@@ -85,7 +89,7 @@ class ParticleParameters:
     drag_form: str = "DF"
     mass_model: str = "virtual"
     dem_substeps: int = 10
-    neighbour_skin: float = 0.1
+    neighbour_skin: float = 0.15
 
     def __post_init__(self):
         _positive("radius", self.radius)
