@@ -13,15 +13,17 @@ port can follow it one thread per particle:
   them. Measured here: with the cell list searched every sub-step, ~21 candidates per bead at
   phi = 0.4 cost ~180 ns per bead (branchy loops over 9 short cell columns); the Verlet list
   leaves ~5 per sub-step (both directions), ~2.5 in the half list.
-* Each pair is evaluated once, by its owner (the lower index), which accumulates its own force
-  and torque and writes the pair's values into the pair's list entry; a second pass gives
-  each bead the pairs it is the partner of, through the list's transpose, in a fixed order.
-  Both passes are one thread per bead, with no atomics and no write races (a ``numba.cuda``
-  port keeps them as two kernels). The partner's force is the exact negative of the owner's,
-  so Newton's third law holds exactly; the fixed order keeps the result bitwise independent of
-  the thread count. The first design evaluated every pair twice, once from each side
-  (gather-only); on the 8 cm/s paper bed (1 contact per bead, 6.4 list entries) the contact
-  kernel took 6.0 ms a call that way (docs/performance.md).
+* Each pair is evaluated once, by its owner (the lower index), which adds the force to its own
+  sum and its exact negative to the partner's, so Newton's third law holds exactly. The beads
+  of a thread's chunk are swept in increasing index, so every bead's force is summed in one
+  fixed order (the pairs it is the partner of, by increasing owner; its own pairs; its
+  walls). A partner in another thread's chunk is not written: the shares are recorded, the
+  partner is marked deferred, and a second pass re-sums the deferred beads from the records
+  (through the list's transpose) in the same order. No atomics, no write races, and the
+  result is bitwise independent of the thread count; a ``numba.cuda`` port would need atomics
+  or the recorded form for every bead. The first design evaluated every pair twice, once from
+  each side (gather-only); on the 8 cm/s paper bed (1 contact per bead, 6.4 list entries) the
+  contact kernel took 6.0 ms a call that way (docs/performance.md).
 * Tangential history, compact: bead i's contacts (the pairs it owns and its walls) are
   count[i] consecutive slots from history_start[i] of one partner-id array (walls have
   negative ids) and one spring array. Each call reads them and writes the contacts that exist
@@ -609,8 +611,8 @@ def contact_forces_kernel(
         chunk_start = (chunk * n) // nchunks
         chunk_end = ((chunk + 1) * n) // nchunks
         # the new history is written in bead order, each bead's contacts after the last
-        # bead's: read and written as two streams (fixed slots per bead, at rows 512 bytes
-        # apart, cost a cache miss per bead with a contact: 1.8 of 5.4 ms a call)
+        # bead's: read and written as two streams (16 fixed slots per bead, rows 128 and 384
+        # bytes apart, cost a cache miss per bead with a contact: 5.4 against 3.6 ms a call)
         write = neighbour_offsets[chunk_start] + 3 * chunk_start
         for i in range(chunk_start, chunk_end):
             first = history_start[i]

@@ -607,8 +607,9 @@ def active_layers(layers_now, layers_before, margin, nz, periodic_z):
     column when ``margin`` < 0, z is periodic, or the beads' layers moved by more than
     margin / 2 in one step (a bead never does: that is a blow-up).
 
-    Measured on the 8 cm/s paper bed (beads below layer 20 of 128): the four passes (mass
-    source, fields, force, zeroing) took 4.7 ms a step over the whole pipe."""
+    Measured on the 8 cm/s paper bed (beads below layer 20 of 128, slab 0-28), 1 thread: the
+    mass-source, fields and back-coupling phases took 7.2 ms a step over the whole pipe and
+    3.2 ms on the slab (docs/performance.md)."""
     if margin < 0 or periodic_z:
         return 0, nz
     (lo_now, hi_now), (lo_before, hi_before) = layers_now, layers_before

@@ -397,9 +397,9 @@ def _size_history(state):
         size = max(need + need // 4, state.contact_partner.shape[0])
         partner = np.zeros(size, dtype=np.int64)
         spring = np.zeros((size, 3))
-        used = state.contact_partner.shape[0]
-        partner[:used] = state.contact_partner
-        spring[:used] = state.contact_spring
+        held = state.contact_partner.shape[0]
+        partner[:held] = state.contact_partner
+        spring[:held] = state.contact_spring
         state.contact_partner, state.contact_spring = partner, spring
         state.partner_next = np.zeros(size, dtype=np.int64)
         state.spring_next = np.zeros((size, 3))
