@@ -2,10 +2,13 @@
 
 Model (physics.md 1.2-1.4, 2, 7.2, 7.3):
 
-* populations ``f`` of shape (Q, nx, ny, nz), C-order, z contiguous; post-collision values are
+* populations ``f`` of shape (Q, nx, ny, nz), C-order, z contiguous, stored as their deviation
+  f - w rho_0 from the fluid at rest (``FluidSolver.population_deviation``: float32 then keeps
+  the paper's tiny viscous changes); post-collision values are
   stored, and one step gathers them from x - c_i (half-way bounce-back where the source node is
-  solid), applies the open-end closures, collides and writes the new post-collision values to a
-  second array (A-B scheme, one read and one write of every population per step);
+  solid; the shift is the same for opposite directions), applies the open-end closures,
+  collides and writes the new post-collision values to a second array (A-B scheme, one read
+  and one write of every population per step);
 * collision: regularized BGK (Latt & Chopard 2006) written with the lattice's fourth-moment
   constant lambda, Guo forcing with the first-order non-equilibrium term kept (momentum gain is
   exactly F per step, physics.md 1.3 step 3), mass source S^m = f_phi f^eq(1, u) (physics.md 3.1);
@@ -106,15 +109,18 @@ def _gather_one(f_src, solid, column_class, wall_u, has_wall_u, c, w, opp, q, i,
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
-def _equilibrium(q, rho, ux, uy, uz, c, w, prm):
-    """f_q^eq(rho, u) = w rho [1 + c.u/c_s^2 + ((c.u)^2 - c_s^2 u.u)/(2 lambda)] (physics.md 1.2)."""
+def _equilibrium_deviation(q, drho, ux, uy, uz, c, w, prm):
+    """f_q^eq(rho, u) - w_q rho_0, with rho = rho_0 + drho: w [drho + rho (c.u/c_s^2
+    + ((c.u)^2 - c_s^2 u.u)/(2 lambda))] (physics.md 1.2), in the stored (shifted) form."""
     cu = c[q, 0] * ux + c[q, 1] * uy + c[q, 2] * uz
     usq = ux * ux + uy * uy + uz * uz
-    return w[q] * rho * (prm[P_ONE] + cu * prm[P_INV_CS2] + (cu * cu - prm[P_CS2] * usq) * prm[P_INV_2LAM])
+    rho = prm[P_RHO0] + drho
+    return w[q] * (drho + rho * (cu * prm[P_INV_CS2] + (cu * cu - prm[P_CS2] * usq) * prm[P_INV_2LAM]))
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _node_moments(values, c, nq):
+    """(sum f, sum c f): of the stored deviations, the density deviation and the momentum."""
     rho = values[0] * 0
     jx = rho
     jy = rho
@@ -166,7 +172,8 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
     wa = prm[P_WA]
     wd = prm[P_WD]
     ramp = prm[P_RAMP]
-    rho_anchor = prm[P_RHO_OUT]
+    rho_ref = prm[P_RHO0]
+    drho_anchor = prm[P_RHO_OUT] - rho_ref
     for chunk in prange(nchunks):
         c_lo = (chunk * ncols) // nchunks
         c_hi = ((chunk + 1) * ncols) // nchunks
@@ -273,23 +280,26 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     for q in range(nq):
                         neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
                                                    c, w, opp, q, i, j, 1, pflags, prm)
-                    rho1, jx1, jy1, jz1 = _node_moments(neighbour, cf, nq)
+                    drho1, jx1, jy1, jz1 = _node_moments(neighbour, cf, nq)
+                    rho1 = rho_ref + drho1
                     for q in range(nq):
                         if c[q, 2] > 0:
                             if inlet_closure == CLOSURE_EXTRAPOLATION:
                                 # bare momentum of layer 1: its Guo velocity is u_in by
                                 # construction and would reduce this to the zero-gradient copy
                                 s[R_FIN + q + row_offset, 0] = (
-                                    _equilibrium(q, rho1, zero, zero, uin_column, cf, w, prm)
+                                    _equilibrium_deviation(q, drho1, zero, zero, uin_column, cf, w, prm)
                                     + neighbour[q]
-                                    - _equilibrium(q, rho1, jx1 / rho1, jy1 / rho1, jz1 / rho1, cf, w, prm))
+                                    - _equilibrium_deviation(q, drho1, jx1 / rho1, jy1 / rho1, jz1 / rho1,
+                                                             cf, w, prm))
                             else:
                                 s[R_FIN + q + row_offset, 0] = neighbour[q]
                 if has_outlet and k0 + n == nz and not solid[i, j, nz - 1]:
                     for q in range(nq):
                         neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
                                                    c, w, opp, q, i, j, nz - 2, pflags, prm)
-                    rho2, jx2, jy2, jz2 = _node_moments(neighbour, cf, nq)
+                    drho2, jx2, jy2, jz2 = _node_moments(neighbour, cf, nq)
+                    rho2 = rho_ref + drho2
                     ux2 = jx2 / rho2
                     uy2 = jy2 / rho2
                     uz2 = jz2 / rho2
@@ -297,9 +307,9 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                         if c[q, 2] < 0:
                             if outlet_closure == CLOSURE_EXTRAPOLATION:
                                 s[R_FIN + q + row_offset, n - 1] = (
-                                    _equilibrium(q, rho_anchor, ux2, uy2, uz2, cf, w, prm)
+                                    _equilibrium_deviation(q, drho_anchor, ux2, uy2, uz2, cf, w, prm)
                                     + neighbour[q]
-                                    - _equilibrium(q, rho2, ux2, uy2, uz2, cf, w, prm))
+                                    - _equilibrium_deviation(q, drho2, ux2, uy2, uz2, cf, w, prm))
                             else:
                                 s[R_FIN + q + row_offset, n - 1] = neighbour[q]
                 # ---- per-node inputs
@@ -460,7 +470,10 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     dxy = f7 + f8 + f9 + f10
                     dxz = f11 + f12 + f13 + f14
                     dyz = f15 + f16 + f17 + f18
-                    rho = f0 + sx + sy + sz + dxy + dxz + dyz
+                    # the stored values are f - w rho_0 (FluidSolver): their sum is rho - rho_0,
+                    # their second moment Pi - rho_0 c_s^2 I; the first moment is j itself
+                    drho = f0 + sx + sy + sz + dxy + dxz + dyz
+                    rho = rho_ref + drho
                     jx = (f1 - f2) + (f7 - f8) + (f9 - f10) + (f11 - f12) + (f13 - f14)
                     jy = (f3 - f4) + (f7 - f8) - (f9 - f10) + (f15 - f16) + (f17 - f18)
                     jz = (f5 - f6) + (f11 - f12) - (f13 - f14) + (f15 - f16) - (f17 - f18)
@@ -481,8 +494,9 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     uy = (jy + half * fy) * inv_rho
                     uz = (jz + half * fz) * inv_rho
                     usq = ux * ux + uy * uy + uz * uz
-                    # raw non-equilibrium second moment against f^eq(rho, u) (physics.md 1.2, 1.3)
-                    iso = rho * (cs2 + eq_iso * usq)
+                    # raw non-equilibrium second moment against f^eq(rho, u) (physics.md 1.2, 1.3);
+                    # iso is the isotropic part of Pi^eq less the stored rho_0 c_s^2
+                    iso = drho * cs2 + rho * eq_iso * usq
                     nxx = pxx - iso - rho * ux * ux
                     nyy = pyy - iso - rho * uy * uy
                     nzz = pzz - iso - rho * uz * uz
@@ -521,7 +535,8 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     a = one - om
                     b = one - half * om
                     rp = rho + s[R_PHI, kk]
-                    p0 = (rp * (one - cs2 * usq * inv_2lam) - a * cs2 * (mxx + myy + mzz) * inv_2lam
+                    # p0 less rho_0: the values written are f* - w rho_0 again
+                    p0 = (drho + s[R_PHI, kk] - rp * cs2 * usq * inv_2lam - a * cs2 * (mxx + myy + mzz) * inv_2lam
                           - b * cs2 * (ux * fx + uy * fy + uz * fz) * inv_lam)
                     p1x = (rp * ux + half * fx) * inv_cs2
                     p1y = (rp * uy + half * fy) * inv_cs2
@@ -600,9 +615,10 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                             pxz += cx * cz * fq
                             pyz += cy * cz * fq
                         usq = ux * ux + uy * uy + uz * uz
-                        iso = rho * (cs2 + eq_iso * usq)
-                        # f^eq + f^neq,reg with the raw Pi^neq: w [A0 + c.A1 + c c : A2]
-                        a0 = rho * (one - cs2 * usq * inv_2lam) - cs2 * (pxx + pyy + pzz - (two + one) * iso - rho * usq) * inv_2lam
+                        # moments of the stored f - w rho_0, as in the collision above
+                        iso = (rho - rho_ref) * cs2 + rho * eq_iso * usq
+                        # f^eq + f^neq,reg - w rho_0 with the raw Pi^neq: w [A0 + c.A1 + c c : A2]
+                        a0 = (rho - rho_ref) - rho * cs2 * usq * inv_2lam - cs2 * (pxx + pyy + pzz - (two + one) * iso - rho * usq) * inv_2lam
                         for q in range(19):
                             cx = cf_full[q, 0]
                             cy = cf_full[q, 1]
@@ -812,6 +828,8 @@ class FluidSolver:
 
         self.force = np.zeros((3, nx, ny, nz), dtype=dtype)
         self.mass_source = np.zeros((nx, ny, nz), dtype=dtype)
+        # the kernel stores f - w rho_0 (population_deviation); this is w rho_0 per population
+        self._rest_state = (lat.w * self.reference_density).astype(dtype)
         self._f = [np.zeros((q, nx, ny, nz), dtype=dtype), np.zeros((q, nx, ny, nz), dtype=dtype)]
         self._u = [np.zeros((3, nx, ny, nz), dtype=dtype), np.zeros((3, nx, ny, nz), dtype=dtype)]
         self.density = np.zeros((nx, ny, nz), dtype=dtype)
@@ -832,16 +850,37 @@ class FluidSolver:
         u = u * fluid
         cu = np.einsum("qa,axyz->qxyz", lat.c.astype(np.float64), u)
         usq = (u * u).sum(axis=0)
-        feq = lat.w[:, None, None, None] * rho * (1.0 + cu / lat.cs2 + (cu * cu - lat.cs2 * usq) / (2.0 * lat.lam))
-        self._f[self._current][...] = feq * fluid
+        # stored as f^eq - w rho_0 (see population_deviation)
+        feq_deviation = lat.w[:, None, None, None] * (
+            (rho - self.reference_density) + rho * (cu / lat.cs2 + (cu * cu - lat.cs2 * usq) / (2.0 * lat.lam)))
+        self._f[self._current][...] = feq_deviation * fluid
         self._u[self._current][...] = u
         self.density[...] = rho * fluid
         self.eddy_viscosity[...] = 0.0
 
     @property
     def populations(self):
-        """Post-collision populations (Q, nx, ny, nz) of the last step."""
+        """Post-collision populations f (Q, nx, ny, nz) of the last step, 0 on solid nodes: a
+        read-only copy (``set_populations`` writes them)."""
+        f = self._f[self._current] + self._rest_state[:, None, None, None] * self._fluidity
+        f.flags.writeable = False
+        return f
+
+    @property
+    def population_deviation(self):
+        """The stored state: f - w_q rho_0 on fluid nodes (Q, nx, ny, nz), the array the kernel
+        steps. Storing the deviation from the fluid at rest keeps the digits that carry the
+        flow: at the paper's tau_0 - 1/2 = 3e-5 one step's viscous change of a population is
+        ~1e-8 of f itself, below float32's resolution of f (6e-8) but not of f - w rho_0
+        (docs/fluid.md, "Precision"; Lehmann et al. 2022 call this DDF shifting)."""
         return self._f[self._current]
+
+    def set_populations(self, f):
+        """Set the post-collision populations f (Q, nx, ny, nz); solid nodes are ignored."""
+        f = np.asarray(f, dtype=np.float64)
+        if f.shape != self._f[self._current].shape:
+            raise ValueError(f"populations: expected shape {self._f[self._current].shape}, got {f.shape}")
+        self._f[self._current][...] = (f - self._rest_state.astype(np.float64)[:, None, None, None]) * self._fluidity
 
     @property
     def velocity(self):
@@ -906,9 +945,12 @@ class FluidSolver:
         return float(np.sqrt((u * u).sum(axis=0)).max() / np.sqrt(self.lattice.cs2))
 
     def momentum(self):
-        """Total momentum sum_x (sum_i f_i c_i) of the stored post-collision populations."""
-        f = self.populations
+        """Total momentum sum_x (sum_i f_i c_i) of the stored post-collision populations (the
+        rest state w rho_0 carries none)."""
+        f = self.population_deviation
         return np.einsum("qa,qxyz->a", self.lattice.c.astype(np.float64), f.astype(np.float64))
 
     def mass(self):
-        return float(self.populations.astype(np.float64).sum())
+        """Total mass sum_x sum_i f_i over the fluid nodes."""
+        rest = float(self._rest_state.astype(np.float64).sum()) * self.fluid_node_count
+        return float(self.population_deviation.astype(np.float64).sum()) + rest

@@ -270,7 +270,8 @@ class FluidizedBed:
         return {
             "step_index": np.array(self.step_index),
             "fluid_time_step": np.array(fl.time_step),
-            "fluid_f": fl._f[fl._current], "fluid_u": fl._u[fl._current],
+            # the stored f - w rho_0 itself (older checkpoints hold f as "fluid_f")
+            "fluid_f_deviation": fl.population_deviation, "fluid_u": fl._u[fl._current],
             "fluid_u_other": fl.previous_velocity, "fluid_density": fl.density,
             "fluid_eddy_viscosity": fl.eddy_viscosity,
             # the last mass source: the next one reads it (the node's mass before the step)
@@ -289,7 +290,10 @@ class FluidizedBed:
         fl, st, cp = self.fluid, self.particles, self.coupling
         self.step_index = int(s["step_index"])
         fl.time_step = int(s["fluid_time_step"])
-        fl._f[fl._current][...] = s["fluid_f"]
+        if "fluid_f_deviation" in s:
+            fl.population_deviation[...] = s["fluid_f_deviation"]
+        else:  # a checkpoint written before 2026-12-17 (fifth session) holds f itself
+            fl.set_populations(s["fluid_f"])
         fl._u[fl._current][...] = s["fluid_u"]
         fl.previous_velocity[...] = s["fluid_u_other"]
         fl.density[...] = s["fluid_density"]

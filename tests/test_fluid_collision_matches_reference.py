@@ -62,7 +62,7 @@ def test_fused_step_equals_reference_formulas(lattice, collision):
     fluid = FluidSolver(mask, viscosity, lattice=lattice, collision=collision, smagorinsky_constant=0.1,
                         periodic=True, initial_velocity=u0)
     f_post = fluid.populations * (1 + rng.normal(0, 1e-3, fluid.populations.shape))
-    fluid.populations[...] = f_post
+    fluid.set_populations(f_post)
     force = rng.normal(0, 1e-3, (3,) + SHAPE)
     phi = rng.normal(0, 1e-3, SHAPE)
     fluid.force[...] = force
