@@ -168,6 +168,30 @@ def test_checkpoint_with_every_pair_twice_loads_with_each_pair_once():
     assert np.array_equal(resumed.fluid.velocity, bed.fluid.velocity)
 
 
+def test_checkpoint_holding_the_populations_themselves_loads():
+    """Checkpoints written before 2026-12-17 (fifth session) hold f, not the stored f - w rho_0:
+    they load to the same state up to the round-off of the shift, and resume."""
+    from solver.config import load_config
+    from solver.simulation import FluidizedBed
+
+    params = load_config(tiny_bed_config()).lattice()
+    bed = FluidizedBed(params)
+    for _ in range(50):
+        bed.step()
+    old = {k: np.array(v, copy=True) for k, v in bed.state_arrays().items()}
+    old.pop("fluid_f_deviation")
+    old["fluid_f"] = np.array(bed.fluid.populations)
+    resumed = FluidizedBed(params)
+    resumed.load_state_arrays(old)
+    deviation = bed.fluid.population_deviation
+    assert np.abs(resumed.fluid.population_deviation - deviation).max() < 1e-14 * 8
+    assert np.abs(deviation).max() > 1e-6  # the flow is in the state, not only the rest
+    for _ in range(5):
+        bed.step()
+        resumed.step()
+    assert np.abs(resumed.fluid.velocity - bed.fluid.velocity).max() < 1e-12
+
+
 def _fixed_slot_history(arrays):
     """State arrays with the contact history in 16 fixed slots per bead, the format of
     checkpoints written before 2026-12-17 (third session), instead of compact."""
