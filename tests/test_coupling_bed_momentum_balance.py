@@ -80,3 +80,14 @@ def test_dense_bed_on_the_screen_carries_the_superficial_velocity():
     assert f["flux_above_bed_over_U"] == pytest.approx(1.0, abs=0.025), f
     assert f["flux_in_bed_over_U"] == pytest.approx(1.0, abs=0.035), f
     assert f["pressure_drop_over_weight"] == pytest.approx(1.0, abs=0.06), f
+
+
+def test_float32_bed_keeps_both_balances():
+    # the campaign's precision (config/paper.yaml; README, convergence study): the fluid in
+    # float32, stored as f - w rho_0, carries the same bed to the same tolerances. Measured
+    # 2026-12-17 (seed 7): pressure drop 1.008 W/A, 1.008 U above the bed, 0.999 U inside it,
+    # phi_bed 0.1557 (float64 on the same packing: 0.1554)
+    f = balance_figures(run(momentum_balance_config(precision="float32")))
+    assert f["pressure_drop_over_weight"] == pytest.approx(1.0, abs=0.03), f
+    assert f["flux_above_bed_over_U"] == pytest.approx(1.0, abs=0.025), f
+    assert f["flux_in_bed_over_U"] == pytest.approx(1.0, abs=0.02), f

@@ -20,13 +20,14 @@ from solver.simulation import run
 
 
 def momentum_balance_config(scale=1.0, exclude_self_volume=False, velocity=0.1525, count=1500,
-                            ramp_time=0.1):
+                            ramp_time=0.1, precision="float64"):
     """1500 beads, 4 cm pipe (10.3 cells), 12 cm tall, 15.25 cm/s; averages over the last 4/7
     of ``1.05 * scale`` s. ``exclude_self_volume``: the P3.2 switch. ``velocity`` (m/s),
-    ``count`` and ``ramp_time`` (s) change the bed (the dense case: 4000 beads at 6 cm/s)."""
+    ``count`` and ``ramp_time`` (s) change the bed (the dense case: 4000 beads at 6 cm/s);
+    ``precision`` is the fluid's (numerics.precision)."""
     duration = 1.05 * scale
     return {"particles": {"count": int(count)}, "pipe": {"diameter": 0.04, "height": 0.12},
-            "numerics": {"exclude_self_volume": bool(exclude_self_volume)},
+            "numerics": {"exclude_self_volume": bool(exclude_self_volume), "precision": precision},
             "inlet": {"superficial_velocity": float(velocity), "ramp_time": float(ramp_time)},
             "run": {"duration": duration, "averaging_start": round(duration * 3 / 7, 6),
                     "sample_interval": 0.0075, "snapshot_times": [], "seed": 7, "threads": 1}}
@@ -62,10 +63,12 @@ def main(argv=None):
     parser.add_argument("--velocity", type=float, default=0.1525, help="inlet velocity, m/s")
     parser.add_argument("--count", type=int, default=1500, help="beads")
     parser.add_argument("--ramp-time", type=float, default=0.1, help="inlet ramp, s")
+    parser.add_argument("--precision", choices=("float64", "float32"), default="float64",
+                        help="the fluid's floating-point type")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     ds = run(momentum_balance_config(args.steps_scale, args.exclude_self_volume, args.velocity,
-                                     args.count, args.ramp_time))
+                                     args.count, args.ramp_time, args.precision))
     figures = balance_figures(ds)
     for name, value in figures.items():
         print(f"{name:28s} {value:.4f}")

@@ -10,6 +10,8 @@ is converged when its bed differs from the reference (the first setting, float64
 about two standard errors: the bed is chaotic, so single runs differ by that much anyway.
 
     python verification/dem_substep_convergence.py [--substeps 10 5 3 2] [--float32] [--seeds 7 8 9]
+
+``--float32`` adds a float32 run of every listed sub-step count (after the float64 ones).
 """
 
 import argparse
@@ -42,14 +44,17 @@ def one(substeps, precision, scale, seed=7):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--substeps", type=int, nargs="+", default=[10, 5, 3, 2])
-    parser.add_argument("--float32", action="store_true", help="also run N_sub = 10 in float32")
+    parser.add_argument("--float32", action="store_true",
+                        help="also run every listed N_sub in float32")
     parser.add_argument("--steps-scale", type=float, default=1.0)
     parser.add_argument("--seeds", type=int, nargs="+", default=[7],
                         help="initial-packing seeds: every setting runs once per seed")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.ERROR)
     logging.getLogger("solver").setLevel(logging.ERROR)
-    settings = [(n, "float64") for n in args.substeps] + ([(10, "float32")] if args.float32 else [])
+    settings = [(n, "float64") for n in args.substeps]
+    if args.float32:
+        settings += [(n, "float32") for n in args.substeps]
     rows = []
     print(f"{'N_sub':>5} {'prec':>8} {'seed':>5} {'phi_bed':>8} {'+-se':>7} {'H cm':>6} "
           f"{'dp/W':>6} {'overlap':>7} {'wall s':>7}", flush=True)
