@@ -80,6 +80,7 @@ def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml", checkp
         "wall_s_per_simulated_s": total_ms * 1e-3 / params.dt,
         "particles": n,
         "fluid_nodes": bed.fluid.fluid_node_count,
+        "fluid_precision": bed.fluid.dtype.name,
         "dem_substeps": params.dem_substeps,
         "neighbour_list_build_ms": 1e3 * float(np.median(build_samples)),
         "neighbour_list_builds_per_step": builds / steps,
@@ -96,7 +97,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     r = measure(args.steps, threads=args.threads, checkpoint=args.checkpoint)
     print(f"coupled step of the paper case ({r['bed']}, t = {r['bed_time_s']:.3f} s), "
-          f"{r['threads']} thread(s), median of {args.steps}:")
+          f"fluid in {r['fluid_precision']}, {r['threads']} thread(s), median of {args.steps}:")
     for name, ms in r["phase_ms"].items():
         print(f"  {name:14s} {ms:8.2f} ms  {100 * ms / r['step_ms']:5.1f} %")
     print(f"  {'total':14s} {r['step_ms']:8.2f} ms -> {r['wall_s_per_simulated_s']:.0f} s wall "

@@ -22,6 +22,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
+from . import vecmath
+
 # Drag forms of physics.md 4.1, selected by an integer code inside the kernel.
 DRAG_FORM_SUPERFICIAL_DI_FELICE = 0  # "DF": superficial slip and Re, (1-phi)^(2-beta)  [default, D]
 DRAG_FORM_PAPER_LITERAL = 1  # "paper": interstitial slip and Re, (1-phi)^(-beta)  [eq. 7 as printed]
@@ -36,6 +38,7 @@ DRAG_FORM_CODES = {
 SOLIDS_FRACTION_CLIP = 0.62
 
 # Paper's drag regimes (Stokes / Schiller-Naumann / Newton), physics.md 4.1.
+SCHILLER_NAUMANN_EXPONENT = 0.687
 STOKES_REGIME_END = 0.5
 NEWTON_REGIME_START = 1000.0
 NEWTON_DRAG_COEFFICIENT = 0.44
@@ -94,13 +97,20 @@ def _log_or_minus_infinity(x):
 @njit(cache=True, inline="always")
 def _drag_coefficient_times_slip_of_log(slip_speed, reynolds, log_reynolds, radius, viscosity):
     """``drag_coefficient_times_slip`` given Re and ln Re: the force kernel takes one logarithm
-    of Re_p per bead and shares it between the drag, its hindrance and the rotation lift. The
-    logarithms and exponentials are most of the kernel's time (measured: 9.7 ms for the paper
-    bed, 3.8 with them replaced by arithmetic)."""
+    of Re_p per bead and shares it between the drag, its hindrance and the rotation lift."""
+    return _drag_coefficient_times_slip_of_power(slip_speed, reynolds,
+                                                 math.exp(SCHILLER_NAUMANN_EXPONENT * log_reynolds),
+                                                 radius, viscosity)
+
+
+@njit(cache=True, inline="always")
+def _drag_coefficient_times_slip_of_power(slip_speed, reynolds, reynolds_power, radius, viscosity):
+    """``drag_coefficient_times_slip`` given Re and Re^0.687 (the force kernel computes the
+    power with the other exponentials of a chunk of beads, in one vectorized loop)."""
     if reynolds < STOKES_REGIME_END:
         return 12.0 * viscosity / radius
     if reynolds < NEWTON_REGIME_START:
-        return 12.0 * viscosity / radius * (1.0 + 0.15 * math.exp(0.687 * log_reynolds))
+        return 12.0 * viscosity / radius * (1.0 + 0.15 * reynolds_power)
     return NEWTON_DRAG_COEFFICIENT * slip_speed
 
 
@@ -116,8 +126,20 @@ def hindrance_exponent(reynolds):
 @njit(cache=True, inline="always")
 def _hindrance_exponent_of_log(log_reynolds):
     """``hindrance_exponent`` given ln Re (-inf for Re = 0 gives the limit 3.7)."""
+    return _hindrance_exponent_of_gaussian(math.exp(_hindrance_gaussian_argument(log_reynolds)))
+
+
+@njit(cache=True, inline="always")
+def _hindrance_gaussian_argument(log_reynolds):
+    """-(1.5 - log10 Re)^2 / 2, the argument of the exponential in beta(Re)."""
     a = 1.5 - log_reynolds * _INVERSE_LN10
-    return 3.7 - 0.65 * math.exp(-0.5 * a * a)
+    return -0.5 * a * a
+
+
+@njit(cache=True, inline="always")
+def _hindrance_exponent_of_gaussian(gaussian):
+    """beta = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2 / 2) given the exponential."""
+    return 3.7 - 0.65 * gaussian
 
 
 @njit(cache=True)
@@ -143,20 +165,44 @@ def _drag_factor_of_logs(slip_speed, porosity, log_porosity, reynolds, log_reyno
     """``drag_factor_per_volume`` given eps, ln eps, the interstitial Re_p and ln Re_p. The
     superficial Reynolds number's logarithm is ln eps + ln Re_p, and eps^x is exp(x ln eps),
     so the drag needs no logarithm of its own."""
+    log_drag_reynolds = _drag_log_reynolds(log_porosity, log_reynolds, drag_form)
+    beta = _hindrance_exponent_of_log(log_drag_reynolds)
+    return _drag_factor_of_exponentials(
+        slip_speed, porosity, reynolds, math.exp(SCHILLER_NAUMANN_EXPONENT * log_drag_reynolds),
+        math.exp((_porosity_power_offset(drag_form) - beta) * log_porosity), radius, fluid_density,
+        viscosity, drag_form)
+
+
+@njit(cache=True, inline="always")
+def _drag_log_reynolds(log_porosity, log_reynolds, drag_form):
+    """ln of the Re the drag closures take: superficial eps Re_p (DF), else Re_p."""
+    if drag_form == DRAG_FORM_SUPERFICIAL_DI_FELICE:
+        return log_porosity + log_reynolds
+    return log_reynolds
+
+
+@njit(cache=True, inline="always")
+def _porosity_power_offset(drag_form):
+    """The eps power is eps^(offset - beta): 1 (DF, per unit |du|), 0 (paper), 2 (mixed)."""
+    if drag_form == DRAG_FORM_SUPERFICIAL_DI_FELICE:
+        return 1.0
+    if drag_form == DRAG_FORM_PAPER_LITERAL:
+        return 0.0
+    return 2.0
+
+
+@njit(cache=True, inline="always")
+def _drag_factor_of_exponentials(slip_speed, porosity, reynolds, reynolds_power, porosity_power,
+                                 radius, fluid_density, viscosity, drag_form):
+    """``drag_factor_per_volume`` given Re^0.687 of the drag's Re and eps^(offset - beta)."""
     prefactor = 3.0 / (8.0 * radius) * fluid_density
     if drag_form == DRAG_FORM_SUPERFICIAL_DI_FELICE:
-        superficial_reynolds = porosity * reynolds
-        log_superficial_reynolds = log_porosity + log_reynolds
-        beta = _hindrance_exponent_of_log(log_superficial_reynolds)
-        cd_slip = _drag_coefficient_times_slip_of_log(porosity * slip_speed, superficial_reynolds,
-                                                      log_superficial_reynolds, radius, viscosity)
-        return prefactor * cd_slip * math.exp((1.0 - beta) * log_porosity)
-    beta = _hindrance_exponent_of_log(log_reynolds)
-    cd_slip = _drag_coefficient_times_slip_of_log(slip_speed, reynolds, log_reynolds, radius,
-                                                  viscosity)
-    if drag_form == DRAG_FORM_PAPER_LITERAL:
-        return prefactor * cd_slip * math.exp(-beta * log_porosity)
-    return prefactor * cd_slip * math.exp((2.0 - beta) * log_porosity)
+        cd_slip = _drag_coefficient_times_slip_of_power(porosity * slip_speed, porosity * reynolds,
+                                                        reynolds_power, radius, viscosity)
+    else:
+        cd_slip = _drag_coefficient_times_slip_of_power(slip_speed, reynolds, reynolds_power,
+                                                        radius, viscosity)
+    return prefactor * cd_slip * porosity_power
 
 
 @njit(cache=True)
@@ -165,10 +211,17 @@ def mei_lift_correction(particle_reynolds, shear_reynolds):
     f = (1 - 0.3314 sqrt(beta*)) exp(-Re_p/10) + 0.3314 sqrt(beta*)   for Re_p <= 40,
     f = 0.0524 sqrt(beta* Re_p)                                       for Re_p > 40,
     fitted up to Re_p ~ 100; beyond, extrapolated and capped at 1 [D] (physics.md 4.2)."""
+    return _mei_lift_correction_of_exponential(particle_reynolds, shear_reynolds,
+                                               math.exp(-particle_reynolds / 10.0))
+
+
+@njit(cache=True, inline="always")
+def _mei_lift_correction_of_exponential(particle_reynolds, shear_reynolds, decay):
+    """``mei_lift_correction`` given decay = exp(-Re_p/10)."""
     beta_star = shear_reynolds / (2.0 * particle_reynolds)
     if particle_reynolds <= 40.0:
         a = 0.3314 * math.sqrt(beta_star)
-        return (1.0 - a) * math.exp(-particle_reynolds / 10.0) + a
+        return (1.0 - a) * decay + a
     return min(1.0, 0.0524 * math.sqrt(beta_star * particle_reynolds))
 
 
@@ -190,9 +243,27 @@ def oesterle_bui_dinh_lift_coefficient(particle_reynolds, rotation_reynolds):
 def _oesterle_bui_dinh_of_logs(particle_reynolds, rotation_reynolds, log_particle_reynolds,
                                log_rotation_reynolds):
     """``oesterle_bui_dinh_lift_coefficient`` given ln Re_p (shared with the drag) and ln Re_R."""
-    return 0.45 + (rotation_reynolds / particle_reynolds - 0.45) * math.exp(
-        -0.05684 * math.exp(0.4 * log_rotation_reynolds + 0.3 * log_particle_reynolds)
-    )
+    return _oesterle_bui_dinh_of_exponential(particle_reynolds, rotation_reynolds, math.exp(
+        _oesterle_bui_dinh_argument(math.exp(_oesterle_bui_dinh_power_argument(
+            log_particle_reynolds, log_rotation_reynolds)))))
+
+
+@njit(cache=True, inline="always")
+def _oesterle_bui_dinh_power_argument(log_particle_reynolds, log_rotation_reynolds):
+    """ln(Re_R^0.4 Re_p^0.3)."""
+    return 0.4 * log_rotation_reynolds + 0.3 * log_particle_reynolds
+
+
+@njit(cache=True, inline="always")
+def _oesterle_bui_dinh_argument(power):
+    """-0.05684 Re_R^0.4 Re_p^0.3 given the power."""
+    return -0.05684 * power
+
+
+@njit(cache=True, inline="always")
+def _oesterle_bui_dinh_of_exponential(particle_reynolds, rotation_reynolds, decay):
+    """C_LR given decay = exp(-0.05684 Re_R^0.4 Re_p^0.3)."""
+    return 0.45 + (rotation_reynolds / particle_reynolds - 0.45) * decay
 
 
 @njit(cache=True)
@@ -218,7 +289,17 @@ def rotational_drag_coefficient_times_rotation(relative_rotation, radius, viscos
 # --------------------------------------------------------------------------------------------
 # Per-particle kernel
 # --------------------------------------------------------------------------------------------
-@njit(parallel=True, cache=True)
+# beads per chunk of the force kernel: its 12 rows of 64 values (6 KiB) stay in L1
+FORCE_CHUNK = 64
+(_ROW_RE, _ROW_EPS, _ROW_RE_R, _ROW_LN_RE, _ROW_LN_EPS, _ROW_LN_RE_R, _ROW_GAUSSIAN, _ROW_RE_POWER,
+ _ROW_MEI, _ROW_OBD_POWER, _ROW_EPS_POWER, _ROW_OBD) = range(12)
+_NROWS = 12
+_TINY = 1e-300  # keeps vecmath.log's argument normal where Re is 0 (that log is then unused)
+
+
+# error_model="numpy": the python model guards every division with a branch, which keeps the
+# loops over the rows scalar (vecmath); every division here has a nonzero divisor
+@njit(parallel=True, cache=True, error_model="numpy")
 def fluid_particle_forces_kernel(
     fluid_velocity,
     fluid_vorticity,
@@ -270,95 +351,153 @@ def fluid_particle_forces_kernel(
     torque_prefactor = 0.5 * fluid_density * radius**5
     buoyant_density = particle_density - fluid_density
     n_clipped = 0
-    for p in prange(n):
-        phi = solids_fraction[p]
-        if phi > SOLIDS_FRACTION_CLIP:
-            phi = SOLIDS_FRACTION_CLIP
-            n_clipped += 1
-        if phi < 0.0:
-            phi = 0.0
-        dux = fluid_velocity[p, 0] - particle_velocity[p, 0]
-        duy = fluid_velocity[p, 1] - particle_velocity[p, 1]
-        duz = fluid_velocity[p, 2] - particle_velocity[p, 2]
-        slip = math.sqrt(dux * dux + duy * duy + duz * duz)
-        wx = fluid_vorticity[p, 0]
-        wy = fluid_vorticity[p, 1]
-        wz = fluid_vorticity[p, 2]
-        # physics.md 4.3 / 11.3: relative rotation uses half the vorticity.
-        ox = 0.5 * wx - particle_angular_velocity[p, 0]
-        oy = 0.5 * wy - particle_angular_velocity[p, 1]
-        oz = 0.5 * wz - particle_angular_velocity[p, 2]
-        rotation = math.sqrt(ox * ox + oy * oy + oz * oz)
+    superficial = 1.0 if drag_form == DRAG_FORM_SUPERFICIAL_DI_FELICE else 0.0
+    power_offset = _porosity_power_offset(drag_form)
+    nchunks = (n + FORCE_CHUNK - 1) // FORCE_CHUNK
+    for chunk in prange(nchunks):
+        lo = chunk * FORCE_CHUNK
+        m = min(FORCE_CHUNK, n - lo)
+        # the closures' exponentials and logarithms are most of the work: they are taken chunk
+        # by chunk in loops of their own over contiguous rows, which vectorize (vecmath);
+        # the rows of a chunk stay in L1
+        rows = np.empty((_NROWS, FORCE_CHUNK))
+        reynolds = rows[_ROW_RE]
+        porosity = rows[_ROW_EPS]
+        rotation_reynolds = rows[_ROW_RE_R]
+        log_reynolds = rows[_ROW_LN_RE]
+        log_porosity = rows[_ROW_LN_EPS]
+        log_rotation_reynolds = rows[_ROW_LN_RE_R]
+        gaussian = rows[_ROW_GAUSSIAN]
+        reynolds_power = rows[_ROW_RE_POWER]
+        mei_decay = rows[_ROW_MEI]
+        obd_power = rows[_ROW_OBD_POWER]
+        porosity_power = rows[_ROW_EPS_POWER]
+        obd_decay = rows[_ROW_OBD]
+        clipped = 0
+        # (1) the arguments: Re_p, eps = 1 - phi, Re_R
+        for t in range(m):
+            p = lo + t
+            phi = solids_fraction[p]
+            if phi > SOLIDS_FRACTION_CLIP:
+                phi = SOLIDS_FRACTION_CLIP
+                clipped += 1
+            if phi < 0.0:
+                phi = 0.0
+            dux = fluid_velocity[p, 0] - particle_velocity[p, 0]
+            duy = fluid_velocity[p, 1] - particle_velocity[p, 1]
+            duz = fluid_velocity[p, 2] - particle_velocity[p, 2]
+            # physics.md 4.3 / 11.3: relative rotation uses half the vorticity.
+            ox = 0.5 * fluid_vorticity[p, 0] - particle_angular_velocity[p, 0]
+            oy = 0.5 * fluid_vorticity[p, 1] - particle_angular_velocity[p, 1]
+            oz = 0.5 * fluid_vorticity[p, 2] - particle_angular_velocity[p, 2]
+            reynolds[t] = diameter * math.sqrt(dux * dux + duy * duy + duz * duz) / viscosity
+            porosity[t] = 1.0 - phi
+            rotation_reynolds[t] = diameter * diameter * math.sqrt(ox * ox + oy * oy + oz * oz) / viscosity
+        # (2) one logarithm of Re_p, eps and Re_R per bead, shared by the closures; ln 0 = -inf
+        # gives every closure its Re -> 0 limit (Re_R = 0 switches the rotation lift off below)
+        for t in range(m):
+            ln_re = vecmath.log(max(reynolds[t], _TINY))
+            log_reynolds[t] = ln_re if reynolds[t] > 0.0 else -math.inf
+            log_porosity[t] = vecmath.log(porosity[t])
+            log_rotation_reynolds[t] = vecmath.log(max(rotation_reynolds[t], _TINY))
+        # (3) the exponentials that need only the logarithms
+        for t in range(m):
+            # the drag's Re: superficial eps Re_p (DF) or Re_p; superficial is 0 or 1
+            log_drag_re = log_reynolds[t] + superficial * log_porosity[t]
+            gaussian[t] = vecmath.exp(_hindrance_gaussian_argument(log_drag_re))
+            reynolds_power[t] = vecmath.exp(SCHILLER_NAUMANN_EXPONENT * log_drag_re)
+            mei_decay[t] = vecmath.exp(-reynolds[t] / 10.0)
+            obd_power[t] = vecmath.exp(_oesterle_bui_dinh_power_argument(log_reynolds[t],
+                                                                           log_rotation_reynolds[t]))
+        # (4) the two that need the first ones: eps^(offset - beta) and the lift's decay
+        for t in range(m):
+            beta = _hindrance_exponent_of_gaussian(gaussian[t])
+            porosity_power[t] = vecmath.exp((power_offset - beta) * log_porosity[t])
+            obd_decay[t] = vecmath.exp(_oesterle_bui_dinh_argument(obd_power[t]))
+        # (5) the forces
+        for t in range(m):
+            p = lo + t
+            dux = fluid_velocity[p, 0] - particle_velocity[p, 0]
+            duy = fluid_velocity[p, 1] - particle_velocity[p, 1]
+            duz = fluid_velocity[p, 2] - particle_velocity[p, 2]
+            slip = math.sqrt(dux * dux + duy * duy + duz * duz)
+            wx = fluid_vorticity[p, 0]
+            wy = fluid_vorticity[p, 1]
+            wz = fluid_vorticity[p, 2]
+            ox = 0.5 * wx - particle_angular_velocity[p, 0]
+            oy = 0.5 * wy - particle_angular_velocity[p, 1]
+            oz = 0.5 * wz - particle_angular_velocity[p, 2]
+            rotation = math.sqrt(ox * ox + oy * oy + oz * oz)
+            particle_reynolds = reynolds[t]
 
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        # one logarithm of Re_p and one of eps per bead, shared by the closures
-        particle_reynolds = diameter * slip / viscosity
-        log_particle_reynolds = _log_or_minus_infinity(particle_reynolds)
-        if use_drag:
-            porosity = 1.0 - phi
-            k = _drag_factor_of_logs(slip, porosity, math.log(porosity), particle_reynolds,
-                                     log_particle_reynolds, radius, viscosity, fluid_density,
-                                     drag_form)
-            fx += k * dux
-            fy += k * duy
-            fz += k * duz
-        if use_shear_lift:
-            vorticity = math.sqrt(wx * wx + wy * wy + wz * wz)
-            if slip > 0.0 and vorticity > 0.0:
-                shear_reynolds = diameter * diameter * vorticity / viscosity
-                c = lift_shear_prefactor * saffman_mei_lift_coefficient(particle_reynolds, shear_reynolds)
-                fx += c * (duy * wz - duz * wy)
-                fy += c * (duz * wx - dux * wz)
-                fz += c * (dux * wy - duy * wx)
-        if use_rotation_lift:
-            if slip > 0.0 and rotation > 0.0:
-                rotation_reynolds = diameter * diameter * rotation / viscosity
-                c = (
-                    lift_rotation_prefactor
-                    * _oesterle_bui_dinh_of_logs(particle_reynolds, rotation_reynolds,
-                                                 log_particle_reynolds, math.log(rotation_reynolds))
-                    * slip
-                    / rotation
-                )
-                fx += c * (oy * duz - oz * duy)
-                fy += c * (oz * dux - ox * duz)
-                fz += c * (ox * duy - oy * dux)
-        # Fluid acceleration terms of eq. 7 (added mass + stress gradient).
-        acc = fluid_density * (stress + c_m)
-        fx += acc * fluid_material_acceleration[p, 0]
-        fy += acc * fluid_material_acceleration[p, 1]
-        fz += acc * fluid_material_acceleration[p, 2]
-        # F_h (physics.md 3.4): the same interaction terms minus the added-mass reaction
-        # rho_f C_M dv_p/dt (from the previous step), and no gravity.
-        reaction = fluid_density * c_m
-        fluid_force_on_particle[p, 0] = volume * (fx - reaction * previous_acceleration[p, 0])
-        fluid_force_on_particle[p, 1] = volume * (fy - reaction * previous_acceleration[p, 1])
-        fluid_force_on_particle[p, 2] = volume * (fz - reaction * previous_acceleration[p, 2])
-        if use_gravity:
-            # (rho_p - rho_bar) g = (1 - phi)(rho_p - rho_f) g: buoyancy plus the mean pressure
-            # gradient that holds the bed up (physics.md 4); no separate -V grad p.
-            # the mixture is the whole suspension, the bead included: rho_bar uses the whole
-            # phi even when the hindrance leaves the bead's own volume out (measured: with the
-            # hindrance phi here, a self-excluded paper bed carried 1.044 of its weight)
-            phi_mixture = min(max(mixture_solids_fraction[p], 0.0), SOLIDS_FRACTION_CLIP)
-            w = (1.0 - phi_mixture) * buoyant_density
-            fx += w * gravity_x
-            fy += w * gravity_y
-            fz += w * gravity_z
-        particle_force[p, 0] = volume * fx
-        particle_force[p, 1] = volume * fy
-        particle_force[p, 2] = volume * fz
-        if use_rotational_drag:
-            c = torque_prefactor * rotational_drag_coefficient_times_rotation(rotation, radius, viscosity)
-            fluid_torque[p, 0] = c * ox
-            fluid_torque[p, 1] = c * oy
-            fluid_torque[p, 2] = c * oz
-        else:
-            fluid_torque[p, 0] = 0.0
-            fluid_torque[p, 1] = 0.0
-            fluid_torque[p, 2] = 0.0
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            if use_drag:
+                k = _drag_factor_of_exponentials(slip, porosity[t], particle_reynolds,
+                                                 reynolds_power[t], porosity_power[t], radius,
+                                                 fluid_density, viscosity, drag_form)
+                fx += k * dux
+                fy += k * duy
+                fz += k * duz
+            if use_shear_lift:
+                vorticity = math.sqrt(wx * wx + wy * wy + wz * wz)
+                if slip > 0.0 and vorticity > 0.0:
+                    shear_reynolds = diameter * diameter * vorticity / viscosity
+                    c = lift_shear_prefactor * (
+                        SAFFMAN_MEI_CONSTANT / math.sqrt(shear_reynolds)
+                        * _mei_lift_correction_of_exponential(particle_reynolds, shear_reynolds,
+                                                              mei_decay[t]))
+                    fx += c * (duy * wz - duz * wy)
+                    fy += c * (duz * wx - dux * wz)
+                    fz += c * (dux * wy - duy * wx)
+            if use_rotation_lift:
+                if slip > 0.0 and rotation > 0.0:
+                    c = (
+                        lift_rotation_prefactor
+                        * _oesterle_bui_dinh_of_exponential(particle_reynolds, rotation_reynolds[t],
+                                                            obd_decay[t])
+                        * slip
+                        / rotation
+                    )
+                    fx += c * (oy * duz - oz * duy)
+                    fy += c * (oz * dux - ox * duz)
+                    fz += c * (ox * duy - oy * dux)
+            # Fluid acceleration terms of eq. 7 (added mass + stress gradient).
+            acc = fluid_density * (stress + c_m)
+            fx += acc * fluid_material_acceleration[p, 0]
+            fy += acc * fluid_material_acceleration[p, 1]
+            fz += acc * fluid_material_acceleration[p, 2]
+            # F_h (physics.md 3.4): the same interaction terms minus the added-mass reaction
+            # rho_f C_M dv_p/dt (from the previous step), and no gravity.
+            reaction = fluid_density * c_m
+            fluid_force_on_particle[p, 0] = volume * (fx - reaction * previous_acceleration[p, 0])
+            fluid_force_on_particle[p, 1] = volume * (fy - reaction * previous_acceleration[p, 1])
+            fluid_force_on_particle[p, 2] = volume * (fz - reaction * previous_acceleration[p, 2])
+            if use_gravity:
+                # (rho_p - rho_bar) g = (1 - phi)(rho_p - rho_f) g: buoyancy plus the mean pressure
+                # gradient that holds the bed up (physics.md 4); no separate -V grad p.
+                # the mixture is the whole suspension, the bead included: rho_bar uses the whole
+                # phi even when the hindrance leaves the bead's own volume out (measured: with the
+                # hindrance phi here, a self-excluded paper bed carried 1.044 of its weight)
+                phi_mixture = min(max(mixture_solids_fraction[p], 0.0), SOLIDS_FRACTION_CLIP)
+                w = (1.0 - phi_mixture) * buoyant_density
+                fx += w * gravity_x
+                fy += w * gravity_y
+                fz += w * gravity_z
+            particle_force[p, 0] = volume * fx
+            particle_force[p, 1] = volume * fy
+            particle_force[p, 2] = volume * fz
+            if use_rotational_drag:
+                c = torque_prefactor * rotational_drag_coefficient_times_rotation(rotation, radius, viscosity)
+                fluid_torque[p, 0] = c * ox
+                fluid_torque[p, 1] = c * oy
+                fluid_torque[p, 2] = c * oz
+            else:
+                fluid_torque[p, 0] = 0.0
+                fluid_torque[p, 1] = 0.0
+                fluid_torque[p, 2] = 0.0
+        n_clipped += clipped
     return n_clipped
 
 
