@@ -29,17 +29,22 @@ from solver.config import load_config
 from solver.simulation import FluidizedBed
 
 
-def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml", checkpoint=None):
+def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml", checkpoint=None,
+            precision=None):
     if threads:
         numba.set_num_threads(threads)
     if checkpoint:
         with np.load(checkpoint) as data:
             state = dict(data)
-        params = load_config(json.loads(str(state["config_json"])), warn=False).lattice()
+        cfg = json.loads(str(state["config_json"]))
+        if precision:
+            cfg.setdefault("numerics", {})["precision"] = precision
+        params = load_config(cfg, warn=False).lattice()
         bed = FluidizedBed(params)
         bed.load_state_arrays({k[4:]: v for k, v in state.items() if k.startswith("bed_")})
     else:
-        params = load_config(config).lattice()
+        overrides = {"numerics.precision": precision} if precision else None
+        params = load_config(config, overrides=overrides).lattice()
         bed = FluidizedBed(params)
     for _ in range(warmup):
         bed.step()
@@ -94,8 +99,11 @@ def main(argv=None):
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--threads", type=int, default=None)
     parser.add_argument("--checkpoint", help="time the bed of a run's checkpoint file instead")
+    parser.add_argument("--precision", choices=("float64", "float32"),
+                        help="the fluid's precision (default: the config's or the checkpoint's)")
     args = parser.parse_args(argv)
-    r = measure(args.steps, threads=args.threads, checkpoint=args.checkpoint)
+    r = measure(args.steps, threads=args.threads, checkpoint=args.checkpoint,
+                precision=args.precision)
     print(f"coupled step of the paper case ({r['bed']}, t = {r['bed_time_s']:.3f} s), "
           f"fluid in {r['fluid_precision']}, {r['threads']} thread(s), median of {args.steps}:")
     for name, ms in r["phase_ms"].items():

@@ -281,7 +281,8 @@ SCHEMA: dict[str, Any] = {
             choices=("superficial", "paper", "mixed"),
         ),
         "precision": Key(
-            "str", "float64", "-", "floating-point type of the fluid fields",
+            "str", "float64", "-", "floating-point type of the fluid fields (float64 is safe at any "
+            "tau; the paper campaign runs float32, config/paper.yaml and README)",
             choices=("float64", "float32"),
         ),
         "exclude_self_volume": Key(
