@@ -40,6 +40,10 @@ EXPONENT_BIAS = 1023.0
 MANTISSA_MASK = 0x000FFFFFFFFFFFFF
 EXPONENT_OF_ONE = 0x3FF0000000000000
 BITS_OF_TWO_POW_52 = 0x4330000000000000
+# coefficients, highest power first: e^r = sum r^k / k!, k = 13..0 (all 14 exact doubles'
+# reciprocals of integers below 2^53); (atanh(s)/s - 1)/z = sum z^(k-1) / (2k + 1), k = 10..1
+EXP_TAYLOR = tuple(1.0 / math.factorial(k) for k in range(13, -1, -1))
+ATANH_SERIES = tuple(1.0 / (2 * k + 1) for k in range(10, 0, -1))
 
 
 @intrinsic
@@ -67,26 +71,21 @@ def _float_as_bits(typingctx, x):
 
 
 @njit(cache=True, inline="always")
+def _horner(x, coefficients):
+    """sum c_i x^(n-i) for the tuple c of n + 1 coefficients, highest power first."""
+    p = coefficients[0]
+    for i in range(1, len(coefficients)):
+        p = p * x + coefficients[i]
+    return p
+
+
+@njit(cache=True, inline="always")
 def exp(x):
     """e^x for float64 x, within 1 ulp of libm; x below -708 gives 3.3e-308."""
     x = min(max(x, -708.0), 709.0)
     k = math.floor(x * INVERSE_LN2 + 0.5)
     r = (x - k * LN2_HIGH) - k * LN2_LOW
-    # Horner on the Taylor series 1 + r + r^2/2! + ... + r^13/13!
-    p = 1.0 / 6227020800.0
-    p = p * r + 1.0 / 479001600.0
-    p = p * r + 1.0 / 39916800.0
-    p = p * r + 1.0 / 3628800.0
-    p = p * r + 1.0 / 362880.0
-    p = p * r + 1.0 / 40320.0
-    p = p * r + 1.0 / 5040.0
-    p = p * r + 1.0 / 720.0
-    p = p * r + 1.0 / 120.0
-    p = p * r + 1.0 / 24.0
-    p = p * r + 1.0 / 6.0
-    p = p * r + 0.5
-    p = p * r + 1.0
-    p = p * r + 1.0
+    p = _horner(r, EXP_TAYLOR)
     # 2^k: k + 1023 sits in the low bits of 2^52 + k + 1023; shifted by 52 it is the
     # exponent field of 2^k (the bits of 2^52 itself shift out)
     return p * _bits_as_float(_float_as_bits(k + (EXPONENT_BIAS + TWO_POW_52)) << 52)
@@ -105,15 +104,6 @@ def log(x):
     e = e + 1.0 if high else e
     s = (m - 1.0) / (m + 1.0)
     z = s * s
-    # ln m = 2 atanh(s) = 2 s (1 + z/3 + z^2/5 + ... + z^10/21)
-    p = 1.0 / 21.0
-    p = p * z + 1.0 / 19.0
-    p = p * z + 1.0 / 17.0
-    p = p * z + 1.0 / 15.0
-    p = p * z + 1.0 / 13.0
-    p = p * z + 1.0 / 11.0
-    p = p * z + 1.0 / 9.0
-    p = p * z + 1.0 / 7.0
-    p = p * z + 1.0 / 5.0
-    p = p * z + 1.0 / 3.0
+    # ln m = 2 atanh(s) = 2 s (1 + z/3 + z^2/5 + ... + z^10/21) = 2 s + 2 s z p
+    p = _horner(z, ATANH_SERIES)
     return e * LN2_HIGH + (2.0 * s + (2.0 * s * z * p + e * LN2_LOW))
