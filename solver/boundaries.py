@@ -211,5 +211,5 @@ def pipe_flow_diagnostics(fluid, geometry, superficial_velocity, interior=(8, 8)
         "transverse_rms": float(transverse),
         "roughness": float(rough_num / rough_den) if rough_den > 0 else 0.0,
         "nut_over_nu_mean": float(np.asarray(fluid.eddy_viscosity)[fluid_nodes].mean() / fluid.viscosity),
-        "finite": bool(np.isfinite(fluid.populations).all()),
+        "finite": bool(np.isfinite(fluid.population_deviation).all()),  # the stored state, no copy
     }

@@ -289,11 +289,11 @@ def rotational_drag_coefficient_times_rotation(relative_rotation, radius, viscos
 # --------------------------------------------------------------------------------------------
 # Per-particle kernel
 # --------------------------------------------------------------------------------------------
-# beads per chunk of the force kernel: its 12 rows of 64 values (6 KiB) stay in L1
+# beads per chunk of the force kernel: its 14 rows of 64 values (7 KiB) stay in L1
 FORCE_CHUNK = 64
-(_ROW_RE, _ROW_EPS, _ROW_RE_R, _ROW_LN_RE, _ROW_LN_EPS, _ROW_LN_RE_R, _ROW_GAUSSIAN, _ROW_RE_POWER,
- _ROW_MEI, _ROW_OBD_POWER, _ROW_EPS_POWER, _ROW_OBD) = range(12)
-_NROWS = 12
+(_ROW_SLIP, _ROW_ROTATION, _ROW_RE, _ROW_EPS, _ROW_RE_R, _ROW_LN_RE, _ROW_LN_EPS, _ROW_LN_RE_R,
+ _ROW_GAUSSIAN, _ROW_RE_POWER, _ROW_MEI, _ROW_OBD_POWER, _ROW_EPS_POWER, _ROW_OBD) = range(14)
+_NROWS = 14
 _TINY = 1e-300  # keeps vecmath.log's argument normal where Re is 0 (that log is then unused)
 
 
@@ -361,6 +361,8 @@ def fluid_particle_forces_kernel(
         # by chunk in loops of their own over contiguous rows, which vectorize (vecmath);
         # the rows of a chunk stay in L1
         rows = np.empty((_NROWS, FORCE_CHUNK))
+        slip_speed = rows[_ROW_SLIP]
+        relative_rotation = rows[_ROW_ROTATION]
         reynolds = rows[_ROW_RE]
         porosity = rows[_ROW_EPS]
         rotation_reynolds = rows[_ROW_RE_R]
@@ -374,7 +376,7 @@ def fluid_particle_forces_kernel(
         porosity_power = rows[_ROW_EPS_POWER]
         obd_decay = rows[_ROW_OBD]
         clipped = 0
-        # (1) the arguments: Re_p, eps = 1 - phi, Re_R
+        # (1) the arguments: |u - v_p|, |omega/2 - omega_p|, Re_p, eps = 1 - phi, Re_R
         for t in range(m):
             p = lo + t
             phi = solids_fraction[p]
@@ -390,9 +392,13 @@ def fluid_particle_forces_kernel(
             ox = 0.5 * fluid_vorticity[p, 0] - particle_angular_velocity[p, 0]
             oy = 0.5 * fluid_vorticity[p, 1] - particle_angular_velocity[p, 1]
             oz = 0.5 * fluid_vorticity[p, 2] - particle_angular_velocity[p, 2]
-            reynolds[t] = diameter * math.sqrt(dux * dux + duy * duy + duz * duz) / viscosity
+            slip = math.sqrt(dux * dux + duy * duy + duz * duz)
+            rotation = math.sqrt(ox * ox + oy * oy + oz * oz)
+            slip_speed[t] = slip
+            relative_rotation[t] = rotation
+            reynolds[t] = diameter * slip / viscosity
             porosity[t] = 1.0 - phi
-            rotation_reynolds[t] = diameter * diameter * math.sqrt(ox * ox + oy * oy + oz * oz) / viscosity
+            rotation_reynolds[t] = diameter * diameter * rotation / viscosity
         # (2) one logarithm of Re_p, eps and Re_R per bead, shared by the closures; ln 0 = -inf
         # gives every closure its Re -> 0 limit (Re_R = 0 switches the rotation lift off below)
         for t in range(m):
@@ -420,14 +426,14 @@ def fluid_particle_forces_kernel(
             dux = fluid_velocity[p, 0] - particle_velocity[p, 0]
             duy = fluid_velocity[p, 1] - particle_velocity[p, 1]
             duz = fluid_velocity[p, 2] - particle_velocity[p, 2]
-            slip = math.sqrt(dux * dux + duy * duy + duz * duz)
+            slip = slip_speed[t]
             wx = fluid_vorticity[p, 0]
             wy = fluid_vorticity[p, 1]
             wz = fluid_vorticity[p, 2]
             ox = 0.5 * wx - particle_angular_velocity[p, 0]
             oy = 0.5 * wy - particle_angular_velocity[p, 1]
             oz = 0.5 * wz - particle_angular_velocity[p, 2]
-            rotation = math.sqrt(ox * ox + oy * oy + oz * oz)
+            rotation = relative_rotation[t]
             particle_reynolds = reynolds[t]
 
             fx = 0.0
