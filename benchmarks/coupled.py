@@ -43,7 +43,7 @@ def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml", checkp
         bed = FluidizedBed(params)
         bed.load_state_arrays({k[4:]: v for k, v in state.items() if k.startswith("bed_")})
     else:
-        overrides = {"numerics.precision": precision} if precision else None
+        overrides = [f"numerics.precision={precision}"] if precision else []
         params = load_config(config, overrides=overrides).lattice()
         bed = FluidizedBed(params)
     for _ in range(warmup):
