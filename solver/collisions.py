@@ -256,8 +256,10 @@ def spring_dashpot_contact(
 
 
 @njit(cache=True, inline="always")
-def _find_spring(old_partner, old_spring, partner):
-    for s in range(old_partner.shape[0]):
+def _find_spring(old_partner, old_spring, first, count, partner):
+    """The spring of ``partner`` among slots first .. first + count - 1 (zero if it is new).
+    Offsets, not a slice: one view per bead cost ~40 instructions."""
+    for s in range(first, first + count):
         if old_partner[s] == partner:
             return old_spring[s, 0], old_spring[s, 1], old_spring[s, 2]
     return 0.0, 0.0, 0.0
@@ -615,14 +617,11 @@ def contact_forces_kernel(
         # bytes apart, cost a cache miss per bead with a contact: 5.4 against 3.6 ms a call)
         write = neighbour_offsets[chunk_start] + 3 * chunk_start
         for i in range(chunk_start, chunk_end):
-            first = history_start[i]
-            old_count = count[i]
             deepest, overflow, used, pairs = _particle_contacts(
                 i, position, velocity, angular_velocity, radius, contact_law, walls, dt,
-                neighbour_offsets, neighbours, partner[first:first + old_count],
-                spring[first:first + old_count], partner_next[write:], spring_next[write:],
-                record, chunk_end, pair_force, pair_in_contact, wall_force, wall_in_contact,
-                deferred, contact_force, contact_torque)
+                neighbour_offsets, neighbours, partner, spring, history_start[i], count[i],
+                partner_next, spring_next, write, record, chunk_end, pair_force, pair_in_contact,
+                wall_force, wall_in_contact, deferred, contact_force, contact_torque)
             history_start[i] = write
             count[i] = used
             write += used
@@ -689,17 +688,17 @@ def _sum_from_records(j, neighbour_offsets, reverse_offsets, reverse_entries, pa
 
 @njit(cache=True, inline="always")
 def _keep_contact(partner, overlap, sp0, sp1, sp2, deepest, used, overflow, partner_new,
-                  spring_new):
-    """Record an active contact: its spring in the next history slot (or count it as an
-    overflow if none is left), and the deepest overlap so far. Returns (deepest, used,
-    overflow)."""
+                  spring_new, write):
+    """Record an active contact: its spring in the next history slot, write + used (or count
+    it as an overflow if none is left), and the deepest overlap so far. Returns (deepest,
+    used, overflow)."""
     if overlap > deepest:
         deepest = overlap
     if used < MAX_CONTACTS_PER_BEAD:
-        partner_new[used] = partner
-        spring_new[used, 0] = sp0
-        spring_new[used, 1] = sp1
-        spring_new[used, 2] = sp2
+        partner_new[write + used] = partner
+        spring_new[write + used, 0] = sp0
+        spring_new[write + used, 1] = sp1
+        spring_new[write + used, 2] = sp2
         used += 1
     else:
         overflow += 1
@@ -709,7 +708,8 @@ def _keep_contact(partner, overlap, sp0, sp1, sp2, deepest, used, overflow, part
 @njit(cache=True, inline="always")
 def _particle_contacts(
     i, position, velocity, angular_velocity, radius, contact_law, walls, dt, neighbour_offsets,
-    neighbours, old_partner, old_spring, partner_new, spring_new, record, chunk_end,
+    neighbours, old_partner, old_spring, old_first, old_count, partner_new, spring_new, write,
+    record, chunk_end,
     pair_force, pair_in_contact, wall_force, wall_in_contact, deferred, contact_force,
     contact_torque,
 ):
@@ -717,14 +717,17 @@ def _particle_contacts(
     the force and torque of i (which already hold what its lower-index partners gave) and the
     pair's opposite share to the partner, or, for a partner at or beyond chunk_end, marks it
     deferred; with ``record`` every share also goes into pair_force/wall_force. Writes the
-    contacts of i to partner_new/spring_new, their springs continued from old_partner/
-    old_spring (its contacts of the last call); returns (deepest overlap, contacts without a
+    contacts of i to partner_new/spring_new from slot ``write`` on, their springs continued
+    from old_partner/old_spring slots old_first .. old_first + old_count - 1 (its contacts of
+    the last call); returns (deepest overlap, contacts without a
     slot, slots used, pairs in contact)."""
     (normal_stiffness, normal_damping_pair, normal_damping_wall, tangential_stiffness,
      tangential_damping_pair, tangential_damping_wall, friction) = contact_law
     axis_x, axis_y, wall_radius, z_floor, z_ceiling = walls
     contact_distance = 2.0 * radius
     contact_distance_sq = contact_distance * contact_distance
+    clear = max(wall_radius - radius, 0.0) * (1.0 - 1e-9)
+    clear_of_cylinder_sq = clear * clear
     xi0 = position[i, 0]
     xi1 = position[i, 1]
     xi2 = position[i, 2]
@@ -767,7 +770,7 @@ def _particle_contacts(
         vcx = (vi0 - velocity[j, 0]) + (sy * nz_ - sz * ny_)
         vcy = (vi1 - velocity[j, 1]) + (sz * nx_ - sx * nz_)
         vcz = (vi2 - velocity[j, 2]) + (sx * ny_ - sy * nx_)
-        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, j)
+        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, old_first, old_count, j)
         a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
             nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
             normal_stiffness, normal_damping_pair, tangential_stiffness,
@@ -798,7 +801,7 @@ def _particle_contacts(
             pair_force[s, 5] = b2
         pairs += 1
         deepest, used, overflow = _keep_contact(j, overlap, sp0, sp1, sp2, deepest, used,
-                                                overflow, partner_new, spring_new)
+                                                overflow, partner_new, spring_new, write)
     # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
     for wall in range(3):
         if record:
@@ -806,7 +809,12 @@ def _particle_contacts(
         if wall == 0:
             ex = xi0 - axis_x
             ey = xi1 - axis_y
-            rho = math.sqrt(ex * ex + ey * ey)
+            rho_sq = ex * ex + ey * ey
+            # most beads are well inside: skip the root (the margin keeps the decision below
+            # the one an exact comparison of rho with wall_radius - radius would take)
+            if rho_sq < clear_of_cylinder_sq:
+                continue
+            rho = math.sqrt(rho_sq)
             overlap = radius - (wall_radius - rho)
             if overlap <= 0.0 or rho == 0.0:
                 continue
@@ -834,7 +842,7 @@ def _particle_contacts(
         vcx = vi0 + radius * (wi1 * nz_ - wi2 * ny_)
         vcy = vi1 + radius * (wi2 * nx_ - wi0 * nz_)
         vcz = vi2 + radius * (wi0 * ny_ - wi1 * nx_)
-        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, code)
+        sp0, sp1, sp2 = _find_spring(old_partner, old_spring, old_first, old_count, code)
         a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
             nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
             normal_stiffness, normal_damping_wall, tangential_stiffness,
@@ -855,7 +863,7 @@ def _particle_contacts(
             wall_force[i, wall, 4] = b1
             wall_force[i, wall, 5] = b2
         deepest, used, overflow = _keep_contact(code, overlap, sp0, sp1, sp2, deepest, used,
-                                                overflow, partner_new, spring_new)
+                                                overflow, partner_new, spring_new, write)
     contact_force[i, 0] = fx
     contact_force[i, 1] = fy
     contact_force[i, 2] = fz
