@@ -4,8 +4,8 @@
 
 Measures in the same run: the memory bandwidth (triad), the real fluid step (regularized hybrid,
 Smagorinsky, forcing, boundaries) in MLUPS and as a fraction of the bandwidth roofline in float64
-and float32 (benchmarks/lbm.py), lbmpy's generated D3Q19 kernel on the same box when the
-optional ``bench`` extra is installed, the DEM contact step at 45 000 beads
+and float32 (benchmarks/lbm.py), lbmpy's generated D3Q19 kernel in float64 and float32 on the
+same box when the optional ``bench`` extra is installed, the DEM contact step at 45 000 beads
 (benchmarks/dem.py), one full coupled step of the paper case by phase with the coupling cost per
 particle (benchmarks/coupled.py), the wall-clock seconds per simulated second of the paper case,
 and the projected wall time of the default campaign with `snakemake -j2` (one thread per job,
@@ -35,10 +35,10 @@ import dem  # noqa: E402
 import lbm  # noqa: E402
 
 
-def lbmpy_mlups(shape=(28, 28, 128), repeats=5):
-    """MLUPS of lbmpy's generated D3Q19 SRT stream-collide kernel, the best variant that runs
-    here: AVX-vectorized if the machine and lbmpy allow it, else lbmpy's scalar kernel; with
-    a note naming the variant, or (None, the reason) if lbmpy is absent or fails.
+def lbmpy_mlups(shape=(28, 28, 128), repeats=5, dtype=np.float64):
+    """MLUPS of lbmpy's generated D3Q19 SRT stream-collide kernel in ``dtype``, the best variant
+    that runs here: AVX-vectorized if the machine and lbmpy allow it, else lbmpy's scalar
+    kernel; with a note naming the variant, or (None, the reason) if lbmpy is absent or fails.
 
     The populations are stored the way lbmpy's kernels expect them, one array per population
     with x fastest ("fzyx"); the vectorized kernel is checked against the scalar one on the
@@ -50,19 +50,21 @@ def lbmpy_mlups(shape=(28, 28, 128), repeats=5):
     except ImportError:
         return None, "lbmpy not installed (pip install -e '.[bench]')"
     try:
+        from pystencils import CreateKernelConfig, Target
+
+        dtype_name = np.dtype(dtype).name
         config = LBMConfig(stencil=LBStencil(Stencil.D3Q19), method=Method.SRT,
                            relaxation_rate=1.9)
-        scalar = create_lb_function(lbm_config=config)
+        scalar = create_lb_function(lbm_config=config,
+                                    config=CreateKernelConfig(default_dtype=dtype_name))
         ghost = tuple(s + 2 for s in shape)
 
         def populations():
-            return np.zeros((19,) + ghost[::-1]).transpose(3, 2, 1, 0)
+            return np.zeros((19,) + ghost[::-1], dtype=dtype).transpose(3, 2, 1, 0)
 
         kernel, variant = scalar, "scalar"
         try:
-            from pystencils import CreateKernelConfig, Target
-
-            options = CreateKernelConfig(target=Target.X86_AVX)
+            options = CreateKernelConfig(target=Target.X86_AVX, default_dtype=dtype_name)
             options.cpu.vectorize.enable = True
             options.cpu.vectorize.assume_inner_stride_one = True
             vectorized = create_lb_function(lbm_config=config, config=options)
@@ -72,7 +74,9 @@ def lbmpy_mlups(shape=(28, 28, 128), repeats=5):
             scalar(src=src, dst=expected)
             vectorized(src=src, dst=got)
             inner = (slice(1, -1),) * 3
-            if np.allclose(expected[inner], got[inner], rtol=1e-12, atol=1e-14):
+            # round-off of the ~200 operations on O(1) random values: 3e-6 seen in float32
+            tol = 1e-12 if np.dtype(dtype) == np.float64 else 2e-5
+            if np.allclose(expected[inner], got[inner], rtol=tol, atol=tol):
                 kernel, variant = vectorized, "AVX-vectorized"
             else:
                 variant = "scalar (the AVX kernel disagreed with it)"
@@ -121,12 +125,16 @@ def main(argv=None):
         print("== the same, 2 threads")
         two = coupled.main(["--threads", "2", "--steps", "8" if args.quick else "20"])
     print("== lbmpy")
-    ours = next(r["mlups"] for r in fluid["cases"] if r["case"] == "pipe_28x28x128"
-                and r["dtype"] == "float64" and r["threads"] == 1)
-    theirs, why = lbmpy_mlups()
-    ratio = ours / theirs if theirs else None
-    print(f"lbmpy D3Q19 SRT, 28x28x128 (1 thread): "
-          f"{'%.1f MLUPS (%s), ours/lbmpy = %.2f' % (theirs, why, ratio) if theirs else why}")
+    # float64 is the issue's comparison; float32 is what config/paper.yaml runs
+    lbmpy_rows = {}
+    for dtype in ("float64", "float32"):
+        ours = next(r["mlups"] for r in fluid["cases"] if r["case"] == "pipe_28x28x128"
+                    and r["dtype"] == dtype and r["threads"] == 1)
+        theirs, why = lbmpy_mlups(dtype=np.dtype(dtype))
+        lbmpy_rows[dtype] = (theirs, why, ours / theirs if theirs else None)
+        print(f"lbmpy D3Q19 SRT {dtype}, 28x28x128 (1 thread): "
+              f"{'%.1f MLUPS (%s), ours/lbmpy = %.2f' % (theirs, why, ours / theirs) if theirs else why}")
+    ratio, why = lbmpy_rows["float64"][2], lbmpy_rows["float64"][1]
     hours, runs, duration = campaign_hours(one["wall_s_per_simulated_s"])
     print(f"== projection: {runs} runs x {duration:g} s at {one['wall_s_per_simulated_s']:.0f} "
           f"s wall per simulated s (1 thread each), 2 at a time: {hours:.1f} h\n"
@@ -136,6 +144,8 @@ def main(argv=None):
         "fluid_roofline_fraction_f64": fluid["fluid_roofline_fraction_f64"],
         "fluid_vs_lbmpy_ratio": ratio,
         "lbmpy_note": why,
+        "fluid_vs_lbmpy_ratio_f32": lbmpy_rows["float32"][2],
+        "lbmpy_mlups": {k: v[0] for k, v in lbmpy_rows.items()},
         "dem_ns_per_particle_substep": dem_figures["dem_ns_per_particle_substep"],
         "paper_wall_s_per_simulated_s": one["wall_s_per_simulated_s"],
         "paper_wall_s_per_simulated_s_2_threads": two["wall_s_per_simulated_s"] if two else None,
