@@ -804,7 +804,9 @@ def load_config(
     """Build and validate a :class:`Config`.
 
     ``source`` is a YAML path, a nested dict (SI units, any subset of keys), an existing
-    Config (re-validated, overrides applied) or None (all defaults: the paper's case).
+    Config (re-validated, overrides applied) or None (all defaults: the paper's case as in
+    config/paper.yaml, except that the defaults run the fluid in float64, safe at any tau,
+    and take one snapshot at the end instead of three).
     ``overrides`` are ``"section.key=value"`` strings (the CLI's ``--set``).
     Raises :class:`ConfigError` (a ValueError) with a one-line message on any problem.
     With ``warn`` (default), :func:`config_warnings` are logged at WARNING level.
