@@ -258,7 +258,7 @@ def spring_dashpot_contact(
 @njit(cache=True, inline="always")
 def _find_spring(old_partner, old_spring, first, count, partner):
     """The spring of ``partner`` among slots first .. first + count - 1 (zero if it is new).
-    Offsets, not a slice: one view per bead cost ~40 instructions."""
+    Offsets, not slices: the kernel made four array views per bead before (docs/performance.md)."""
     for s in range(first, first + count):
         if old_partner[s] == partner:
             return old_spring[s, 0], old_spring[s, 1], old_spring[s, 2]
@@ -719,8 +719,8 @@ def _particle_contacts(
     deferred; with ``record`` every share also goes into pair_force/wall_force. Writes the
     contacts of i to partner_new/spring_new from slot ``write`` on, their springs continued
     from old_partner/old_spring slots old_first .. old_first + old_count - 1 (its contacts of
-    the last call); returns (deepest overlap, contacts without a
-    slot, slots used, pairs in contact)."""
+    the last call); returns (deepest overlap, contacts without a slot, slots used, pairs in
+    contact)."""
     (normal_stiffness, normal_damping_pair, normal_damping_wall, tangential_stiffness,
      tangential_damping_pair, tangential_damping_wall, friction) = contact_law
     axis_x, axis_y, wall_radius, z_floor, z_ceiling = walls
