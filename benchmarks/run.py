@@ -75,8 +75,8 @@ def lbmpy_mlups(shape=(28, 28, 128), repeats=5, dtype=np.float64):
             vectorized(src=src, dst=got)
             inner = (slice(1, -1),) * 3
             # round-off of the ~200 operations on O(1) random values: 3e-6 seen in float32
-            tol = 1e-12 if np.dtype(dtype) == np.float64 else 2e-5
-            if np.allclose(expected[inner], got[inner], rtol=tol, atol=tol):
+            rtol, atol = (1e-12, 1e-14) if np.dtype(dtype) == np.float64 else (2e-5, 2e-5)
+            if np.allclose(expected[inner], got[inner], rtol=rtol, atol=atol):
                 kernel, variant = vectorized, "AVX-vectorized"
             else:
                 variant = "scalar (the AVX kernel disagreed with it)"
