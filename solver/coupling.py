@@ -286,7 +286,7 @@ def _face_mass_flux(density, velocity, axis, ni, nj, nk, rho_u_own):
 
 @njit(cache=True, parallel=True)
 def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, inlet_plane, out,
-                       k_first=0, k_end=-1):
+                       k_first=0, k_end=-1, general_only=False):
     """f_phi = rho/(1 - phi) (dphi/dt + u . grad phi), P3.1 with the corrected sign (section 11.1),
     discretised so that the fluid's volume sum_n (1 - phi_n) rho_n is conserved by the discrete
     fluxes, not only in the continuum limit.
@@ -326,55 +326,121 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, in
 
     Only the layers k_first <= k < k_end are computed (k_end -1: to the top), the others keep
     their values: ``active_layers`` gives a slab outside which the source is zero.
+
+    The layers with both z neighbours inside the lattice and above the inlet's face run a
+    branch-free form of the same arithmetic (a closed or solid face adds a selected 0.0 instead
+    of being skipped, a solid node stores a selected 0.0), the end layers and the inlet layers
+    the face-by-face form (``_mass_source_at``). Same result bit for bit (-0.0 may read +0.0);
+    measured on the 22 cm/s paper bed, 1 thread: 0.81 against 1.89 ms over its 86 layers
+    (docs/performance.md). ``general_only`` runs the face-by-face form everywhere (tests
+    compare the two).
     """
     nx, ny, nz = phi.shape
     if k_end < 0:
         k_end = nz
+    k_inner_first = max(k_first, 1, inlet_plane + 2)
+    k_inner_end = max(min(k_end, nz - 1), k_inner_first)
+    if general_only:
+        k_inner_first = k_inner_end = k_end
     for pi in prange(nx):
         i = np.int64(pi)  # prange indices are unsigned: mixed with signed ints they turn float
+        ip, im, has_ip, has_im = _column_neighbours(i, nx, periodic[0])
         for j in range(ny):
-            for k in range(k_first, k_end):
-                if solid[i, j, k] or k <= inlet_plane:
-                    out[i, j, k] = 0.0
-                    continue
+            jp, jm, has_jp, has_jm = _column_neighbours(np.int64(j), ny, periodic[1])
+            for k in range(k_first, min(k_inner_first, k_end)):
+                out[i, j, k] = _mass_source_at(phi, phi_previous, velocity, density, solid,
+                                               periodic, inlet_plane, out, i, j, k)
+            for k in range(k_inner_first, k_inner_end):
+                # the face order of _mass_source_at (x-, x+, y-, y+, z-, z+), each face's
+                # exchange share * flux * jump with share 1/2 and flux the mean of the two rho u
                 own = phi[i, j, k]
+                rho = density[i, j, k]
                 exchange = 0.0
-                for axis in range(3):
-                    rho_u = density[i, j, k] * velocity[axis, i, j, k]
-                    for step in (-1, 1):
-                        ni = i
-                        nj = np.int64(j)
-                        nk = np.int64(k)
-                        if axis == 0:
-                            ni = _step_index(i, step, nx, periodic[0])
-                            if ni < 0:
-                                continue
-                        elif axis == 1:
-                            nj = _step_index(j, step, ny, periodic[1])
-                            if nj < 0:
-                                continue
-                        else:
-                            nk = _step_index(k, step, nz, periodic[2])
-                            if nk < 0:
-                                continue
-                        if solid[ni, nj, nk]:
-                            continue
-                        share = 0.5
-                        if (inlet_plane >= 0 and axis == 2 and step == -1
-                                and k == inlet_plane + 1):
-                            # the face above the forcing plane: its whole exchange comes here,
-                            # carried by the plane's own rho u_in (see the docstring)
-                            share = 1.0
-                            flux = density[ni, nj, nk] * velocity[axis, ni, nj, nk]
-                        else:
-                            flux = _face_mass_flux(density, velocity, axis, ni, nj, nk, rho_u)
-                        # (phi downstream - phi upstream) along +axis across this face
-                        jump = (phi[ni, nj, nk] - own) if step == 1 else (own - phi[ni, nj, nk])
-                        exchange += share * flux * jump
-                # out still holds the previous step's source
-                mass = density[i, j, k] - 0.5 * out[i, j, k]
-                out[i, j, k] = _inverse_fluid_fraction(own) * (
+                rho_u = rho * velocity[0, i, j, k]
+                face = 0.5 * (0.5 * (rho_u + density[im, j, k] * velocity[0, im, j, k]))
+                face = face * (own - phi[im, j, k])
+                exchange += face if has_im and not solid[im, j, k] else 0.0
+                face = 0.5 * (0.5 * (rho_u + density[ip, j, k] * velocity[0, ip, j, k]))
+                face = face * (phi[ip, j, k] - own)
+                exchange += face if has_ip and not solid[ip, j, k] else 0.0
+                rho_u = rho * velocity[1, i, j, k]
+                face = 0.5 * (0.5 * (rho_u + density[i, jm, k] * velocity[1, i, jm, k]))
+                face = face * (own - phi[i, jm, k])
+                exchange += face if has_jm and not solid[i, jm, k] else 0.0
+                face = 0.5 * (0.5 * (rho_u + density[i, jp, k] * velocity[1, i, jp, k]))
+                face = face * (phi[i, jp, k] - own)
+                exchange += face if has_jp and not solid[i, jp, k] else 0.0
+                rho_u = rho * velocity[2, i, j, k]
+                face = 0.5 * (0.5 * (rho_u + density[i, j, k - 1] * velocity[2, i, j, k - 1]))
+                face = face * (own - phi[i, j, k - 1])
+                exchange += face if not solid[i, j, k - 1] else 0.0
+                face = 0.5 * (0.5 * (rho_u + density[i, j, k + 1] * velocity[2, i, j, k + 1]))
+                face = face * (phi[i, j, k + 1] - own)
+                exchange += face if not solid[i, j, k + 1] else 0.0
+                mass = rho - 0.5 * out[i, j, k]
+                source = _inverse_fluid_fraction(own) * (
                     mass * (own - phi_previous[i, j, k]) + exchange)
+                out[i, j, k] = 0.0 if solid[i, j, k] else source
+            for k in range(max(k_inner_end, k_first), k_end):
+                out[i, j, k] = _mass_source_at(phi, phi_previous, velocity, density, solid,
+                                               periodic, inlet_plane, out, i, j, k)
+
+
+@njit(cache=True, inline="always")
+def _column_neighbours(idx, size, periodic):
+    """A column's two neighbours on one axis and whether each exists; a missing one (past a
+    closed edge) is given as ``idx`` itself, so that a branch-free loop can load it and then
+    discard what it read."""
+    up = _step_index(idx, 1, size, periodic)
+    down = _step_index(idx, -1, size, periodic)
+    has_up = up >= 0
+    has_down = down >= 0
+    return (up if has_up else idx), (down if has_down else idx), has_up, has_down
+
+
+@njit(cache=True, inline="always")
+def _mass_source_at(phi, phi_previous, velocity, density, solid, periodic, inlet_plane, out,
+                    i, j, k):
+    """``volume_mass_source`` at one node, face by face (any node: walls, ends, inlet)."""
+    nx, ny, nz = phi.shape
+    if solid[i, j, k] or k <= inlet_plane:
+        return 0.0
+    own = phi[i, j, k]
+    exchange = 0.0
+    for axis in range(3):
+        rho_u = density[i, j, k] * velocity[axis, i, j, k]
+        for step in (-1, 1):
+            ni = i
+            nj = np.int64(j)
+            nk = np.int64(k)
+            if axis == 0:
+                ni = _step_index(i, step, nx, periodic[0])
+                if ni < 0:
+                    continue
+            elif axis == 1:
+                nj = _step_index(j, step, ny, periodic[1])
+                if nj < 0:
+                    continue
+            else:
+                nk = _step_index(k, step, nz, periodic[2])
+                if nk < 0:
+                    continue
+            if solid[ni, nj, nk]:
+                continue
+            share = 0.5
+            if inlet_plane >= 0 and axis == 2 and step == -1 and k == inlet_plane + 1:
+                # the face above the forcing plane: its whole exchange comes here, carried by
+                # the plane's own rho u_in (see volume_mass_source)
+                share = 1.0
+                flux = density[ni, nj, nk] * velocity[axis, ni, nj, nk]
+            else:
+                flux = _face_mass_flux(density, velocity, axis, ni, nj, nk, rho_u)
+            # (phi downstream - phi upstream) along +axis across this face
+            jump = (phi[ni, nj, nk] - own) if step == 1 else (own - phi[ni, nj, nk])
+            exchange += share * flux * jump
+    # out still holds the previous step's source
+    mass = density[i, j, k] - 0.5 * out[i, j, k]
+    return _inverse_fluid_fraction(own) * (mass * (own - phi_previous[i, j, k]) + exchange)
 
 
 @njit(cache=True)
@@ -435,53 +501,69 @@ def vorticity_and_material_acceleration(velocity, velocity_previous, phi, solid,
         for j in range(ny):
             ju, jdn, sy = _difference_indices(j, ny, periodic[1])
             for k in range(k_first, k_end):
-                row = (np.int64(i) * ny + j) * nz + k
-                if solid[i, j, k]:
-                    for d in range(3):
-                        material_acceleration[d, i, j, k] = 0.0
-                    for c in range(NODE_FIELDS):
-                        node_fields[row, c] = 0.0
-                    continue
-                ku, kdn, sz = _difference_indices(k, nz, periodic[2])
-                ux = velocity[0, i, j, k]
-                uy = velocity[1, i, j, k]
-                uz = velocity[2, i, j, k]
-                # d u_d / d x_a by central differences; scalars, no per-node temporary array
-                dux_dy = sy * (velocity[0, i, ju, k] - velocity[0, i, jdn, k])
-                dux_dz = sz * (velocity[0, i, j, ku] - velocity[0, i, j, kdn])
-                duy_dx = sx * (velocity[1, iu, j, k] - velocity[1, idn, j, k])
-                duy_dz = sz * (velocity[1, i, j, ku] - velocity[1, i, j, kdn])
-                duz_dx = sx * (velocity[2, iu, j, k] - velocity[2, idn, j, k])
-                duz_dy = sy * (velocity[2, i, ju, k] - velocity[2, i, jdn, k])
-                dux_dx = sx * (velocity[0, iu, j, k] - velocity[0, idn, j, k])
-                duy_dy = sy * (velocity[1, i, ju, k] - velocity[1, i, jdn, k])
-                duz_dz = sz * (velocity[2, i, j, ku] - velocity[2, i, j, kdn])
-                ox = velocity_previous[0, i, j, k]
-                oy = velocity_previous[1, i, j, k]
-                oz = velocity_previous[2, i, j, k]
-                ax = ux - ox + ux * dux_dx + uy * dux_dy + uz * dux_dz
-                ay = uy - oy + ux * duy_dx + uy * duy_dy + uz * duy_dz
-                az = uz - oz + ux * duz_dx + uy * duz_dy + uz * duz_dz
-                if relax:
-                    ax = material_acceleration[0, i, j, k] + filter_weight * (
-                        ax - material_acceleration[0, i, j, k])
-                    ay = material_acceleration[1, i, j, k] + filter_weight * (
-                        ay - material_acceleration[1, i, j, k])
-                    az = material_acceleration[2, i, j, k] + filter_weight * (
-                        az - material_acceleration[2, i, j, k])
-                material_acceleration[0, i, j, k] = ax
-                material_acceleration[1, i, j, k] = ay
-                material_acceleration[2, i, j, k] = az
-                node_fields[row, NODE_MEAN_VELOCITY] = 0.5 * (ux + ox)
-                node_fields[row, NODE_MEAN_VELOCITY + 1] = 0.5 * (uy + oy)
-                node_fields[row, NODE_MEAN_VELOCITY + 2] = 0.5 * (uz + oz)
-                node_fields[row, NODE_VORTICITY] = duz_dy - duy_dz
-                node_fields[row, NODE_VORTICITY + 1] = dux_dz - duz_dx
-                node_fields[row, NODE_VORTICITY + 2] = duy_dx - dux_dy
-                node_fields[row, NODE_MATERIAL_ACCELERATION] = ax
-                node_fields[row, NODE_MATERIAL_ACCELERATION + 1] = ay
-                node_fields[row, NODE_MATERIAL_ACCELERATION + 2] = az
-                node_fields[row, NODE_SOLIDS_FRACTION] = phi[i, j, k]
+                if 0 < k < nz - 1:
+                    # inside the column: the central difference, known to the compiler
+                    _fields_at(velocity, velocity_previous, phi, solid, material_acceleration,
+                               node_fields, filter_weight, relax, i, j, k, iu, idn, sx, ju, jdn,
+                               sy, np.int64(k + 1), np.int64(k - 1), 0.5)
+                else:
+                    ku, kdn, sz = _difference_indices(k, nz, periodic[2])
+                    _fields_at(velocity, velocity_previous, phi, solid, material_acceleration,
+                               node_fields, filter_weight, relax, i, j, k, iu, idn, sx, ju, jdn,
+                               sy, ku, kdn, sz)
+
+
+@njit(cache=True, inline="always")
+def _fields_at(velocity, velocity_previous, phi, solid, material_acceleration, node_fields,
+               filter_weight, relax, i, j, k, iu, idn, sx, ju, jdn, sy, ku, kdn, sz):
+    """``vorticity_and_material_acceleration`` at one node, given its difference stencil."""
+    ny, nz = solid.shape[1], solid.shape[2]
+    row = (np.int64(i) * ny + j) * nz + k
+    if solid[i, j, k]:
+        for d in range(3):
+            material_acceleration[d, i, j, k] = 0.0
+        for c in range(NODE_FIELDS):
+            node_fields[row, c] = 0.0
+        return
+    ux = velocity[0, i, j, k]
+    uy = velocity[1, i, j, k]
+    uz = velocity[2, i, j, k]
+    # d u_d / d x_a by central differences; scalars, no per-node temporary array
+    dux_dy = sy * (velocity[0, i, ju, k] - velocity[0, i, jdn, k])
+    dux_dz = sz * (velocity[0, i, j, ku] - velocity[0, i, j, kdn])
+    duy_dx = sx * (velocity[1, iu, j, k] - velocity[1, idn, j, k])
+    duy_dz = sz * (velocity[1, i, j, ku] - velocity[1, i, j, kdn])
+    duz_dx = sx * (velocity[2, iu, j, k] - velocity[2, idn, j, k])
+    duz_dy = sy * (velocity[2, i, ju, k] - velocity[2, i, jdn, k])
+    dux_dx = sx * (velocity[0, iu, j, k] - velocity[0, idn, j, k])
+    duy_dy = sy * (velocity[1, i, ju, k] - velocity[1, i, jdn, k])
+    duz_dz = sz * (velocity[2, i, j, ku] - velocity[2, i, j, kdn])
+    ox = velocity_previous[0, i, j, k]
+    oy = velocity_previous[1, i, j, k]
+    oz = velocity_previous[2, i, j, k]
+    ax = ux - ox + ux * dux_dx + uy * dux_dy + uz * dux_dz
+    ay = uy - oy + ux * duy_dx + uy * duy_dy + uz * duy_dz
+    az = uz - oz + ux * duz_dx + uy * duz_dy + uz * duz_dz
+    if relax:
+        ax = material_acceleration[0, i, j, k] + filter_weight * (
+            ax - material_acceleration[0, i, j, k])
+        ay = material_acceleration[1, i, j, k] + filter_weight * (
+            ay - material_acceleration[1, i, j, k])
+        az = material_acceleration[2, i, j, k] + filter_weight * (
+            az - material_acceleration[2, i, j, k])
+    material_acceleration[0, i, j, k] = ax
+    material_acceleration[1, i, j, k] = ay
+    material_acceleration[2, i, j, k] = az
+    node_fields[row, NODE_MEAN_VELOCITY] = 0.5 * (ux + ox)
+    node_fields[row, NODE_MEAN_VELOCITY + 1] = 0.5 * (uy + oy)
+    node_fields[row, NODE_MEAN_VELOCITY + 2] = 0.5 * (uz + oz)
+    node_fields[row, NODE_VORTICITY] = duz_dy - duy_dz
+    node_fields[row, NODE_VORTICITY + 1] = dux_dz - duz_dx
+    node_fields[row, NODE_VORTICITY + 2] = duy_dx - dux_dy
+    node_fields[row, NODE_MATERIAL_ACCELERATION] = ax
+    node_fields[row, NODE_MATERIAL_ACCELERATION + 1] = ay
+    node_fields[row, NODE_MATERIAL_ACCELERATION + 2] = az
+    node_fields[row, NODE_SOLIDS_FRACTION] = phi[i, j, k]
 
 
 @njit(cache=True, parallel=True)
@@ -516,7 +598,8 @@ def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration,
 
 
 @njit(cache=True, parallel=True)
-def momentum_to_force(momentum, phi, solid, periodic, share, force, k_first=0, k_end=-1):
+def momentum_to_force(momentum, phi, solid, periodic, share, force, k_first=0, k_end=-1,
+                      general_only=False):
     """Diffuse the back-coupling momentum over face neighbours, conserving it exactly, and
     return it as a force density: F_n = G'_n / (1 - phi_n), 0 on solid nodes.
 
@@ -538,55 +621,93 @@ def momentum_to_force(momentum, phi, solid, periodic, share, force, k_first=0, k
     and back, saves a pass over the grid and a division per bead corner.
 
     Only the layers k_first <= k < k_end are computed (k_end -1: to the top), the others keep
-    their values: ``active_layers`` gives a slab outside which G, and so the force, is zero."""
+    their values: ``active_layers`` gives a slab outside which G, and so the force, is zero.
+
+    The layers with both z neighbours inside the lattice run without a branch per node (a
+    missing neighbour's G and a solid node's force are selected away), the two end layers node
+    by node (``_momentum_force_at``); the same result bit for bit (-0.0 may read +0.0).
+    ``general_only`` runs the node-by-node form everywhere (tests compare the two)."""
     nc, nx, ny, nz = momentum.shape
     if k_end < 0:
         k_end = nz
-    for i in prange(nx):
-        ip = _step_index(i, 1, nx, periodic[0])
-        im = _step_index(i, -1, nx, periodic[0])
+    k_inner_first = max(k_first, 1)
+    k_inner_end = max(min(k_end, nz - 1), k_inner_first)
+    if general_only:
+        k_inner_first = k_inner_end = k_end
+    for pi in prange(nx):
+        i = np.int64(pi)
+        ip, im, has_ip, has_im = _column_neighbours(i, nx, periodic[0])
         for j in range(ny):
-            jp = _step_index(j, 1, ny, periodic[1])
-            jm = _step_index(j, -1, ny, periodic[1])
-            for k in range(k_first, k_end):
-                if solid[i, j, k]:
-                    for c in range(nc):
-                        force[c, i, j, k] = 0.0
-                    continue
-                kp = _step_index(k, 1, nz, periodic[2])
-                km = _step_index(k, -1, nz, periodic[2])
+            jp, jm, has_jp, has_jm = _column_neighbours(np.int64(j), ny, periodic[1])
+            for k in range(k_first, min(k_inner_first, k_end)):
+                _momentum_force_at(momentum, phi, solid, periodic, share, force, i, j, k)
+            for k in range(k_inner_first, k_inner_end):
                 # a missing (closed edge) or solid neighbour exchanges nothing
-                open_faces = 0
-                if ip >= 0 and not solid[ip, j, k]:
-                    open_faces += 1
-                if im >= 0 and not solid[im, j, k]:
-                    open_faces += 1
-                if jp >= 0 and not solid[i, jp, k]:
-                    open_faces += 1
-                if jm >= 0 and not solid[i, jm, k]:
-                    open_faces += 1
-                if kp >= 0 and not solid[i, j, kp]:
-                    open_faces += 1
-                if km >= 0 and not solid[i, j, km]:
-                    open_faces += 1
+                open_faces = ((has_ip and not solid[ip, j, k]) + (has_im and not solid[im, j, k])
+                              + (has_jp and not solid[i, jp, k])
+                              + (has_jm and not solid[i, jm, k])
+                              + (not solid[i, j, k + 1]) + (not solid[i, j, k - 1]))
                 keep = 1.0 - share * open_faces
                 inv_fraction = 1.0 / (1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
                 for c in range(nc):
                     neighbours = 0.0
-                    if ip >= 0:
-                        neighbours += momentum[c, ip, j, k]
-                    if im >= 0:
-                        neighbours += momentum[c, im, j, k]
-                    if jp >= 0:
-                        neighbours += momentum[c, i, jp, k]
-                    if jm >= 0:
-                        neighbours += momentum[c, i, jm, k]
-                    if kp >= 0:
-                        neighbours += momentum[c, i, j, kp]
-                    if km >= 0:
-                        neighbours += momentum[c, i, j, km]
-                    force[c, i, j, k] = (keep * momentum[c, i, j, k]
-                                         + share * neighbours) * inv_fraction
+                    neighbours += momentum[c, ip, j, k] if has_ip else 0.0
+                    neighbours += momentum[c, im, j, k] if has_im else 0.0
+                    neighbours += momentum[c, i, jp, k] if has_jp else 0.0
+                    neighbours += momentum[c, i, jm, k] if has_jm else 0.0
+                    neighbours += momentum[c, i, j, k + 1]
+                    neighbours += momentum[c, i, j, k - 1]
+                    value = (keep * momentum[c, i, j, k] + share * neighbours) * inv_fraction
+                    force[c, i, j, k] = 0.0 if solid[i, j, k] else value
+            for k in range(max(k_inner_end, k_first), k_end):
+                _momentum_force_at(momentum, phi, solid, periodic, share, force, i, j, k)
+
+
+@njit(cache=True, inline="always")
+def _momentum_force_at(momentum, phi, solid, periodic, share, force, i, j, k):
+    """``momentum_to_force`` at one node, with every neighbour tested (any node)."""
+    nc, nx, ny, nz = momentum.shape
+    if solid[i, j, k]:
+        for c in range(nc):
+            force[c, i, j, k] = 0.0
+        return
+    ip = _step_index(i, 1, nx, periodic[0])
+    im = _step_index(i, -1, nx, periodic[0])
+    jp = _step_index(j, 1, ny, periodic[1])
+    jm = _step_index(j, -1, ny, periodic[1])
+    kp = _step_index(k, 1, nz, periodic[2])
+    km = _step_index(k, -1, nz, periodic[2])
+    # a missing (closed edge) or solid neighbour exchanges nothing
+    open_faces = 0
+    if ip >= 0 and not solid[ip, j, k]:
+        open_faces += 1
+    if im >= 0 and not solid[im, j, k]:
+        open_faces += 1
+    if jp >= 0 and not solid[i, jp, k]:
+        open_faces += 1
+    if jm >= 0 and not solid[i, jm, k]:
+        open_faces += 1
+    if kp >= 0 and not solid[i, j, kp]:
+        open_faces += 1
+    if km >= 0 and not solid[i, j, km]:
+        open_faces += 1
+    keep = 1.0 - share * open_faces
+    inv_fraction = 1.0 / (1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
+    for c in range(nc):
+        neighbours = 0.0
+        if ip >= 0:
+            neighbours += momentum[c, ip, j, k]
+        if im >= 0:
+            neighbours += momentum[c, im, j, k]
+        if jp >= 0:
+            neighbours += momentum[c, i, jp, k]
+        if jm >= 0:
+            neighbours += momentum[c, i, jm, k]
+        if kp >= 0:
+            neighbours += momentum[c, i, j, kp]
+        if km >= 0:
+            neighbours += momentum[c, i, j, km]
+        force[c, i, j, k] = (keep * momentum[c, i, j, k] + share * neighbours) * inv_fraction
 
 
 def bead_layers(z):
