@@ -279,6 +279,12 @@ def rotational_drag_coefficient(rotation_reynolds):
 def rotational_drag_coefficient_times_rotation(relative_rotation, radius, viscosity):
     """C_R |Omega|, with Re_R = d^2 |Omega|/nu, written as 64 pi nu/d^2 in the Stokes regime so
     Omega = 0 needs no division (physics.md 5)."""
+    return _rotational_drag_coefficient_times_rotation(relative_rotation, radius, viscosity)
+
+
+@njit(cache=True, inline="always")
+def _rotational_drag_coefficient_times_rotation(relative_rotation, radius, viscosity):
+    """``rotational_drag_coefficient_times_rotation``, inlined into the force kernel's loops."""
     diameter_sq = 4.0 * radius * radius
     rotation_reynolds = diameter_sq * relative_rotation / viscosity
     if rotation_reynolds <= ROTATIONAL_STOKES_REGIME_END:
@@ -289,11 +295,12 @@ def rotational_drag_coefficient_times_rotation(relative_rotation, radius, viscos
 # --------------------------------------------------------------------------------------------
 # Per-particle kernel
 # --------------------------------------------------------------------------------------------
-# beads per chunk of the force kernel: its 14 rows of 64 values (7 KiB) stay in L1
+# beads per chunk of the force kernel: its 19 rows of 64 values (9.5 KiB) stay in L1
 FORCE_CHUNK = 64
 (_ROW_SLIP, _ROW_ROTATION, _ROW_RE, _ROW_EPS, _ROW_RE_R, _ROW_LN_RE, _ROW_LN_EPS, _ROW_LN_RE_R,
- _ROW_GAUSSIAN, _ROW_RE_POWER, _ROW_MEI, _ROW_OBD_POWER, _ROW_EPS_POWER, _ROW_OBD) = range(14)
-_NROWS = 14
+ _ROW_GAUSSIAN, _ROW_RE_POWER, _ROW_MEI, _ROW_OBD_POWER, _ROW_EPS_POWER, _ROW_OBD,
+ _ROW_VORTICITY, _ROW_DRAG, _ROW_SHEAR_LIFT, _ROW_ROTATION_LIFT, _ROW_TORQUE) = range(19)
+_NROWS = 19
 _TINY = 1e-300  # keeps vecmath.log's argument normal where Re is 0 (that log is then unused)
 
 
@@ -375,8 +382,13 @@ def fluid_particle_forces_kernel(
         obd_power = rows[_ROW_OBD_POWER]
         porosity_power = rows[_ROW_EPS_POWER]
         obd_decay = rows[_ROW_OBD]
+        vorticity_magnitude = rows[_ROW_VORTICITY]
+        drag_factor = rows[_ROW_DRAG]
+        shear_lift_factor = rows[_ROW_SHEAR_LIFT]
+        rotation_lift_factor = rows[_ROW_ROTATION_LIFT]
+        torque_factor = rows[_ROW_TORQUE]
         clipped = 0
-        # (1) the arguments: |u - v_p|, |omega/2 - omega_p|, Re_p, eps = 1 - phi, Re_R
+        # (1) the arguments: |u - v_p|, |omega/2 - omega_p|, Re_p, eps = 1 - phi, Re_R, |omega|
         for t in range(m):
             p = lo + t
             phi = solids_fraction[p]
@@ -389,9 +401,13 @@ def fluid_particle_forces_kernel(
             duy = fluid_velocity[p, 1] - particle_velocity[p, 1]
             duz = fluid_velocity[p, 2] - particle_velocity[p, 2]
             # physics.md 4.3 / 11.3: relative rotation uses half the vorticity.
-            ox = 0.5 * fluid_vorticity[p, 0] - particle_angular_velocity[p, 0]
-            oy = 0.5 * fluid_vorticity[p, 1] - particle_angular_velocity[p, 1]
-            oz = 0.5 * fluid_vorticity[p, 2] - particle_angular_velocity[p, 2]
+            wx = fluid_vorticity[p, 0]
+            wy = fluid_vorticity[p, 1]
+            wz = fluid_vorticity[p, 2]
+            ox = 0.5 * wx - particle_angular_velocity[p, 0]
+            oy = 0.5 * wy - particle_angular_velocity[p, 1]
+            oz = 0.5 * wz - particle_angular_velocity[p, 2]
+            vorticity_magnitude[t] = math.sqrt(wx * wx + wy * wy + wz * wz)
             slip = math.sqrt(dux * dux + duy * duy + duz * duz)
             rotation = math.sqrt(ox * ox + oy * oy + oz * oz)
             slip_speed[t] = slip
@@ -420,7 +436,27 @@ def fluid_particle_forces_kernel(
             beta = _hindrance_exponent_of_gaussian(gaussian[t])
             porosity_power[t] = vecmath.exp((power_offset - beta) * log_porosity[t])
             obd_decay[t] = vecmath.exp(_oesterle_bui_dinh_argument(obd_power[t]))
-        # (5) the forces
+        # (5) the scalar factors of the drag, the two lifts and the rotational drag, for every
+        # bead (regime branches become selects; a lift's value where its slip, vorticity or
+        # rotation is 0 is not used): a loop over the rows, which vectorizes like (2)-(4)
+        for t in range(m):
+            drag_factor[t] = _drag_factor_of_exponentials(
+                slip_speed[t], porosity[t], reynolds[t], reynolds_power[t], porosity_power[t],
+                radius, fluid_density, viscosity, drag_form)
+            shear_reynolds = diameter * diameter * vorticity_magnitude[t] / viscosity
+            shear_lift_factor[t] = lift_shear_prefactor * (
+                SAFFMAN_MEI_CONSTANT / math.sqrt(shear_reynolds)
+                * _mei_lift_correction_of_exponential(reynolds[t], shear_reynolds, mei_decay[t]))
+            rotation_lift_factor[t] = (
+                lift_rotation_prefactor
+                * _oesterle_bui_dinh_of_exponential(reynolds[t], rotation_reynolds[t],
+                                                    obd_decay[t])
+                * slip_speed[t]
+                / relative_rotation[t]
+            )
+            torque_factor[t] = torque_prefactor * _rotational_drag_coefficient_times_rotation(
+                relative_rotation[t], radius, viscosity)
+        # (6) the forces
         for t in range(m):
             p = lo + t
             dux = fluid_velocity[p, 0] - particle_velocity[p, 0]
@@ -434,38 +470,24 @@ def fluid_particle_forces_kernel(
             oy = 0.5 * wy - particle_angular_velocity[p, 1]
             oz = 0.5 * wz - particle_angular_velocity[p, 2]
             rotation = relative_rotation[t]
-            particle_reynolds = reynolds[t]
 
             fx = 0.0
             fy = 0.0
             fz = 0.0
             if use_drag:
-                k = _drag_factor_of_exponentials(slip, porosity[t], particle_reynolds,
-                                                 reynolds_power[t], porosity_power[t], radius,
-                                                 fluid_density, viscosity, drag_form)
+                k = drag_factor[t]
                 fx += k * dux
                 fy += k * duy
                 fz += k * duz
             if use_shear_lift:
-                vorticity = math.sqrt(wx * wx + wy * wy + wz * wz)
-                if slip > 0.0 and vorticity > 0.0:
-                    shear_reynolds = diameter * diameter * vorticity / viscosity
-                    c = lift_shear_prefactor * (
-                        SAFFMAN_MEI_CONSTANT / math.sqrt(shear_reynolds)
-                        * _mei_lift_correction_of_exponential(particle_reynolds, shear_reynolds,
-                                                              mei_decay[t]))
+                if slip > 0.0 and vorticity_magnitude[t] > 0.0:
+                    c = shear_lift_factor[t]
                     fx += c * (duy * wz - duz * wy)
                     fy += c * (duz * wx - dux * wz)
                     fz += c * (dux * wy - duy * wx)
             if use_rotation_lift:
                 if slip > 0.0 and rotation > 0.0:
-                    c = (
-                        lift_rotation_prefactor
-                        * _oesterle_bui_dinh_of_exponential(particle_reynolds, rotation_reynolds[t],
-                                                            obd_decay[t])
-                        * slip
-                        / rotation
-                    )
+                    c = rotation_lift_factor[t]
                     fx += c * (oy * duz - oz * duy)
                     fy += c * (oz * dux - ox * duz)
                     fz += c * (ox * duy - oy * dux)
@@ -495,7 +517,7 @@ def fluid_particle_forces_kernel(
             particle_force[p, 1] = volume * fy
             particle_force[p, 2] = volume * fz
             if use_rotational_drag:
-                c = torque_prefactor * rotational_drag_coefficient_times_rotation(rotation, radius, viscosity)
+                c = torque_factor[t]
                 fluid_torque[p, 0] = c * ox
                 fluid_torque[p, 1] = c * oy
                 fluid_torque[p, 2] = c * oz
