@@ -625,8 +625,11 @@ def momentum_to_force(momentum, phi, solid, periodic, share, force, k_first=0, k
 
     The layers with both z neighbours inside the lattice run without a branch per node (a
     missing neighbour's G and a solid node's force are selected away), the two end layers node
-    by node (``_momentum_force_at``); the same result bit for bit (-0.0 may read +0.0).
-    ``general_only`` runs the node-by-node form everywhere (tests compare the two)."""
+    by node (``_momentum_force_at``); the same result bit for bit (-0.0 may read +0.0). The
+    interior's three components are written out, not looped over, so that k is its innermost
+    loop. Measured on the 22 cm/s paper bed, 1 thread: 0.85 against 1.41 ms over its 86 layers
+    (docs/performance.md). ``general_only`` runs the node-by-node form everywhere (tests
+    compare the two)."""
     nc, nx, ny, nz = momentum.shape
     if k_end < 0:
         k_end = nz
@@ -649,18 +652,32 @@ def momentum_to_force(momentum, phi, solid, periodic, share, force, k_first=0, k
                               + (not solid[i, j, k + 1]) + (not solid[i, j, k - 1]))
                 keep = 1.0 - share * open_faces
                 inv_fraction = 1.0 / (1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
-                for c in range(nc):
-                    neighbours = 0.0
-                    neighbours += momentum[c, ip, j, k] if has_ip else 0.0
-                    neighbours += momentum[c, im, j, k] if has_im else 0.0
-                    neighbours += momentum[c, i, jp, k] if has_jp else 0.0
-                    neighbours += momentum[c, i, jm, k] if has_jm else 0.0
-                    neighbours += momentum[c, i, j, k + 1]
-                    neighbours += momentum[c, i, j, k - 1]
-                    value = (keep * momentum[c, i, j, k] + share * neighbours) * inv_fraction
-                    force[c, i, j, k] = 0.0 if solid[i, j, k] else value
+                wall = solid[i, j, k]
+                # the three components written out (no inner loop), so that k is the innermost
+                force[0, i, j, k] = 0.0 if wall else _smoothed(
+                    momentum, 0, i, j, k, ip, im, jp, jm, has_ip, has_im, has_jp, has_jm, keep,
+                    share) * inv_fraction
+                force[1, i, j, k] = 0.0 if wall else _smoothed(
+                    momentum, 1, i, j, k, ip, im, jp, jm, has_ip, has_im, has_jp, has_jm, keep,
+                    share) * inv_fraction
+                force[2, i, j, k] = 0.0 if wall else _smoothed(
+                    momentum, 2, i, j, k, ip, im, jp, jm, has_ip, has_im, has_jp, has_jm, keep,
+                    share) * inv_fraction
             for k in range(max(k_inner_end, k_first), k_end):
                 _momentum_force_at(momentum, phi, solid, periodic, share, force, i, j, k)
+
+
+@njit(cache=True, inline="always")
+def _smoothed(momentum, c, i, j, k, ip, im, jp, jm, has_ip, has_im, has_jp, has_jm, keep, share):
+    """keep G + share (sum of the face neighbours' G) of component c at an interior layer."""
+    neighbours = 0.0
+    neighbours += momentum[c, ip, j, k] if has_ip else 0.0
+    neighbours += momentum[c, im, j, k] if has_im else 0.0
+    neighbours += momentum[c, i, jp, k] if has_jp else 0.0
+    neighbours += momentum[c, i, jm, k] if has_jm else 0.0
+    neighbours += momentum[c, i, j, k + 1]
+    neighbours += momentum[c, i, j, k - 1]
+    return keep * momentum[c, i, j, k] + share * neighbours
 
 
 @njit(cache=True, inline="always")
