@@ -328,10 +328,11 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, in
     their values: ``active_layers`` gives a slab outside which the source is zero.
 
     The layers with both z neighbours inside the lattice and above the inlet's face run a
-    branch-free form of the same arithmetic (a closed or solid face adds a selected 0.0 instead
-    of being skipped, a solid node stores a selected 0.0), the end layers and the inlet layers
-    the face-by-face form (``_mass_source_at``). Same result bit for bit (-0.0 may read +0.0);
-    measured on the 22 cm/s paper bed, 1 thread: 0.81 against 1.89 ms over its 86 layers
+    branch-free, vectorized form of the same arithmetic (``_mass_source_interior``: a closed or
+    solid face adds a selected 0.0 instead of being skipped, a solid node stores a selected
+    0.0), the end layers and the inlet layers the face-by-face form (``_mass_source_at``). Same
+    result bit for bit (-0.0 may read +0.0); measured on the 22 cm/s paper bed, 1 thread, old
+    and new alternated: 0.34 of the face-by-face kernel's time over its 86 layers
     (docs/performance.md). ``general_only`` runs the face-by-face form everywhere (tests
     compare the two).
     """
@@ -350,40 +351,71 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, in
             for k in range(k_first, min(k_inner_first, k_end)):
                 out[i, j, k] = _mass_source_at(phi, phi_previous, velocity, density, solid,
                                                periodic, inlet_plane, out, i, j, k)
-            for k in range(k_inner_first, k_inner_end):
-                # the face order of _mass_source_at (x-, x+, y-, y+, z-, z+), each face's
-                # exchange share * flux * jump with share 1/2 and flux the mean of the two rho u
-                own = phi[i, j, k]
-                rho = density[i, j, k]
-                exchange = 0.0
-                rho_u = rho * velocity[0, i, j, k]
-                face = 0.5 * (0.5 * (rho_u + density[im, j, k] * velocity[0, im, j, k]))
-                face = face * (own - phi[im, j, k])
-                exchange += face if has_im and not solid[im, j, k] else 0.0
-                face = 0.5 * (0.5 * (rho_u + density[ip, j, k] * velocity[0, ip, j, k]))
-                face = face * (phi[ip, j, k] - own)
-                exchange += face if has_ip and not solid[ip, j, k] else 0.0
-                rho_u = rho * velocity[1, i, j, k]
-                face = 0.5 * (0.5 * (rho_u + density[i, jm, k] * velocity[1, i, jm, k]))
-                face = face * (own - phi[i, jm, k])
-                exchange += face if has_jm and not solid[i, jm, k] else 0.0
-                face = 0.5 * (0.5 * (rho_u + density[i, jp, k] * velocity[1, i, jp, k]))
-                face = face * (phi[i, jp, k] - own)
-                exchange += face if has_jp and not solid[i, jp, k] else 0.0
-                rho_u = rho * velocity[2, i, j, k]
-                face = 0.5 * (0.5 * (rho_u + density[i, j, k - 1] * velocity[2, i, j, k - 1]))
-                face = face * (own - phi[i, j, k - 1])
-                exchange += face if not solid[i, j, k - 1] else 0.0
-                face = 0.5 * (0.5 * (rho_u + density[i, j, k + 1] * velocity[2, i, j, k + 1]))
-                face = face * (phi[i, j, k + 1] - own)
-                exchange += face if not solid[i, j, k + 1] else 0.0
-                mass = rho - 0.5 * out[i, j, k]
-                source = _inverse_fluid_fraction(own) * (
-                    mass * (own - phi_previous[i, j, k]) + exchange)
-                out[i, j, k] = 0.0 if solid[i, j, k] else source
+            if k_inner_end > k_inner_first:
+                _mass_source_interior(phi, phi_previous, velocity, density, solid, out, i, j,
+                                      ip, im, jp, jm, has_ip, has_im, has_jp, has_jm,
+                                      k_inner_first, k_inner_end)
             for k in range(max(k_inner_end, k_first), k_end):
                 out[i, j, k] = _mass_source_at(phi, phi_previous, velocity, density, solid,
                                                periodic, inlet_plane, out, i, j, k)
+
+
+@njit(cache=True, inline="always")
+def _mass_source_interior(phi, phi_previous, velocity, density, solid, out, i, j, ip, im, jp, jm,
+                          has_ip, has_im, has_jp, has_jm, k_first, k_end):
+    """``volume_mass_source`` on the layers k_first <= k < k_end of column (i, j), all with both
+    z neighbours, none on or next to the inlet plane: the faces of _mass_source_at in its order
+    (x-, x+, y-, y+, z-, z+), each exchange share * flux * jump with share 1/2 and flux the
+    mean of the two rho u, a closed or solid face selected away. Each array is read through a
+    1-D view of the column (with a halo of one layer for the z faces), so that every index is
+    provably non-negative: numba's negative-index wraparound select would otherwise keep the
+    loop scalar (measured: 0.51 against 0.81 ms on the 22 cm/s paper bed)."""
+    z = slice(k_first, k_end)
+    halo = slice(k_first - 1, k_end + 1)
+    phi_c = phi[i, j, halo]
+    rho_c = density[i, j, halo]
+    uz_c = velocity[2, i, j, halo]
+    solid_c = solid[i, j, halo]
+    ux_c = velocity[0, i, j, z]
+    uy_c = velocity[1, i, j, z]
+    previous_c = phi_previous[i, j, z]
+    out_c = out[i, j, z]
+    # the four side neighbours' columns: phi, rho, the velocity across the face, the mask
+    phi_xm, rho_xm, u_xm = phi[im, j, z], density[im, j, z], velocity[0, im, j, z]
+    phi_xp, rho_xp, u_xp = phi[ip, j, z], density[ip, j, z], velocity[0, ip, j, z]
+    phi_ym, rho_ym, u_ym = phi[i, jm, z], density[i, jm, z], velocity[1, i, jm, z]
+    phi_yp, rho_yp, u_yp = phi[i, jp, z], density[i, jp, z], velocity[1, i, jp, z]
+    solid_xm, solid_xp = solid[im, j, z], solid[ip, j, z]
+    solid_ym, solid_yp = solid[i, jm, z], solid[i, jp, z]
+    for t in range(k_end - k_first):
+        own = phi_c[t + 1]
+        rho = rho_c[t + 1]
+        rho_u = rho * ux_c[t]
+        exchange = _face_exchange(rho_u, rho_xm[t], u_xm[t], own - phi_xm[t],
+                                  has_im & (not solid_xm[t]), 0.0)
+        exchange = _face_exchange(rho_u, rho_xp[t], u_xp[t], phi_xp[t] - own,
+                                  has_ip & (not solid_xp[t]), exchange)
+        rho_u = rho * uy_c[t]
+        exchange = _face_exchange(rho_u, rho_ym[t], u_ym[t], own - phi_ym[t],
+                                  has_jm & (not solid_ym[t]), exchange)
+        exchange = _face_exchange(rho_u, rho_yp[t], u_yp[t], phi_yp[t] - own,
+                                  has_jp & (not solid_yp[t]), exchange)
+        rho_u = rho * uz_c[t + 1]
+        exchange = _face_exchange(rho_u, rho_c[t], uz_c[t], own - phi_c[t], not solid_c[t],
+                                  exchange)
+        exchange = _face_exchange(rho_u, rho_c[t + 2], uz_c[t + 2], phi_c[t + 2] - own,
+                                  not solid_c[t + 2], exchange)
+        mass = rho - 0.5 * out_c[t]
+        source = _inverse_fluid_fraction(own) * (mass * (own - previous_c[t]) + exchange)
+        out_c[t] = 0.0 if solid_c[t + 1] else source
+
+
+@njit(cache=True, inline="always")
+def _face_exchange(rho_u_own, rho_neighbour, u_neighbour, jump, is_open, exchange):
+    """exchange + (1/2) J jump across an open face, J the mean of the two nodes' rho u (the
+    arithmetic of _mass_source_at); a closed face adds a selected 0."""
+    face = 0.5 * (0.5 * (rho_u_own + rho_neighbour * u_neighbour))
+    return exchange + (face * jump if is_open else 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -626,8 +658,8 @@ def momentum_to_force(momentum, phi, solid, periodic, share, force, k_first=0, k
     The layers with both z neighbours inside the lattice run without a branch per node (a
     missing neighbour's G and a solid node's force are selected away), the two end layers node
     by node (``_momentum_force_at``); the same result bit for bit (-0.0 may read +0.0). The
-    interior's three components are written out, not looped over, so that k is its innermost
-    loop. Measured on the 22 cm/s paper bed, 1 thread: 0.85 against 1.41 ms over its 86 layers
+    interior (``_momentum_force_interior``) vectorizes. Measured on the 22 cm/s paper bed, 1
+    thread, old and new alternated: 0.48 of the node-by-node kernel's time over its 86 layers
     (docs/performance.md). ``general_only`` runs the node-by-node form everywhere (tests
     compare the two)."""
     nc, nx, ny, nz = momentum.shape
@@ -644,40 +676,62 @@ def momentum_to_force(momentum, phi, solid, periodic, share, force, k_first=0, k
             jp, jm, has_jp, has_jm = _column_neighbours(np.int64(j), ny, periodic[1])
             for k in range(k_first, min(k_inner_first, k_end)):
                 _momentum_force_at(momentum, phi, solid, periodic, share, force, i, j, k)
-            for k in range(k_inner_first, k_inner_end):
-                # a missing (closed edge) or solid neighbour exchanges nothing
-                open_faces = ((has_ip and not solid[ip, j, k]) + (has_im and not solid[im, j, k])
-                              + (has_jp and not solid[i, jp, k])
-                              + (has_jm and not solid[i, jm, k])
-                              + (not solid[i, j, k + 1]) + (not solid[i, j, k - 1]))
-                keep = 1.0 - share * open_faces
-                inv_fraction = 1.0 / (1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
-                wall = solid[i, j, k]
-                # the three components written out (no inner loop), so that k is the innermost
-                force[0, i, j, k] = 0.0 if wall else _smoothed(
-                    momentum, 0, i, j, k, ip, im, jp, jm, has_ip, has_im, has_jp, has_jm, keep,
-                    share) * inv_fraction
-                force[1, i, j, k] = 0.0 if wall else _smoothed(
-                    momentum, 1, i, j, k, ip, im, jp, jm, has_ip, has_im, has_jp, has_jm, keep,
-                    share) * inv_fraction
-                force[2, i, j, k] = 0.0 if wall else _smoothed(
-                    momentum, 2, i, j, k, ip, im, jp, jm, has_ip, has_im, has_jp, has_jm, keep,
-                    share) * inv_fraction
+            if k_inner_end > k_inner_first:
+                _momentum_force_interior(momentum, phi, solid, share, force, i, j, ip, im, jp, jm,
+                                         has_ip, has_im, has_jp, has_jm, k_inner_first,
+                                         k_inner_end)
             for k in range(max(k_inner_end, k_first), k_end):
                 _momentum_force_at(momentum, phi, solid, periodic, share, force, i, j, k)
 
 
 @njit(cache=True, inline="always")
-def _smoothed(momentum, c, i, j, k, ip, im, jp, jm, has_ip, has_im, has_jp, has_jm, keep, share):
-    """keep G + share (sum of the face neighbours' G) of component c at an interior layer."""
+def _momentum_force_interior(momentum, phi, solid, share, force, i, j, ip, im, jp, jm, has_ip,
+                             has_im, has_jp, has_jm, k_first, k_end):
+    """``momentum_to_force`` on the layers k_first <= k < k_end of column (i, j), all with both
+    z neighbours: the arithmetic of _momentum_force_at, a missing neighbour's G and a solid
+    node's force selected away, the three components written out. Every array is read through
+    a 1-D view of a column (with a halo of one layer for the z neighbours), so that every index
+    is provably non-negative and the loop vectorizes (as in _mass_source_interior)."""
+    z = slice(k_first, k_end)
+    halo = slice(k_first - 1, k_end + 1)
+    solid_c = solid[i, j, halo]
+    solid_xp, solid_xm = solid[ip, j, z], solid[im, j, z]
+    solid_yp, solid_ym = solid[i, jp, z], solid[i, jm, z]
+    phi_c = phi[i, j, z]
+    g0, g1, g2 = momentum[0, i, j, halo], momentum[1, i, j, halo], momentum[2, i, j, halo]
+    g0_xp, g1_xp, g2_xp = momentum[0, ip, j, z], momentum[1, ip, j, z], momentum[2, ip, j, z]
+    g0_xm, g1_xm, g2_xm = momentum[0, im, j, z], momentum[1, im, j, z], momentum[2, im, j, z]
+    g0_yp, g1_yp, g2_yp = momentum[0, i, jp, z], momentum[1, i, jp, z], momentum[2, i, jp, z]
+    g0_ym, g1_ym, g2_ym = momentum[0, i, jm, z], momentum[1, i, jm, z], momentum[2, i, jm, z]
+    f0, f1, f2 = force[0, i, j, z], force[1, i, j, z], force[2, i, j, z]
+    for t in range(k_end - k_first):
+        # a missing (closed edge) or solid neighbour exchanges nothing
+        open_faces = ((has_ip & (not solid_xp[t])) + (has_im & (not solid_xm[t]))
+                      + (has_jp & (not solid_yp[t])) + (has_jm & (not solid_ym[t]))
+                      + (not solid_c[t + 2]) + (not solid_c[t]))
+        keep = 1.0 - share * open_faces
+        inv_fraction = 1.0 / (1.0 - min(phi_c[t], MAX_SOLIDS_FRACTION))
+        wall = solid_c[t + 1]
+        f0[t] = 0.0 if wall else _smoothed(g0, g0_xp, g0_xm, g0_yp, g0_ym, t, has_ip, has_im,
+                                           has_jp, has_jm, keep, share) * inv_fraction
+        f1[t] = 0.0 if wall else _smoothed(g1, g1_xp, g1_xm, g1_yp, g1_ym, t, has_ip, has_im,
+                                           has_jp, has_jm, keep, share) * inv_fraction
+        f2[t] = 0.0 if wall else _smoothed(g2, g2_xp, g2_xm, g2_yp, g2_ym, t, has_ip, has_im,
+                                           has_jp, has_jm, keep, share) * inv_fraction
+
+
+@njit(cache=True, inline="always")
+def _smoothed(g, g_xp, g_xm, g_yp, g_ym, t, has_ip, has_im, has_jp, has_jm, keep, share):
+    """keep G + share (the sum of the face neighbours' G, in _momentum_force_at's order) of one
+    component at layer t of a column; g has a halo of one layer, the others none."""
     neighbours = 0.0
-    neighbours += momentum[c, ip, j, k] if has_ip else 0.0
-    neighbours += momentum[c, im, j, k] if has_im else 0.0
-    neighbours += momentum[c, i, jp, k] if has_jp else 0.0
-    neighbours += momentum[c, i, jm, k] if has_jm else 0.0
-    neighbours += momentum[c, i, j, k + 1]
-    neighbours += momentum[c, i, j, k - 1]
-    return keep * momentum[c, i, j, k] + share * neighbours
+    neighbours += g_xp[t] if has_ip else 0.0
+    neighbours += g_xm[t] if has_im else 0.0
+    neighbours += g_yp[t] if has_jp else 0.0
+    neighbours += g_ym[t] if has_jm else 0.0
+    neighbours += g[t + 2]
+    neighbours += g[t]
+    return keep * g[t + 1] + share * neighbours
 
 
 @njit(cache=True, inline="always")
