@@ -388,25 +388,34 @@ def fluid_particle_forces_kernel(
         rotation_lift_factor = rows[_ROW_ROTATION_LIFT]
         torque_factor = rows[_ROW_TORQUE]
         clipped = 0
+        # the chunk's beads as views: every loop index then counts from 0, provably
+        # non-negative, so numba drops its negative-index wraparound select (as in fluid.py)
+        u_f = fluid_velocity[lo:lo + m]
+        w_f = fluid_vorticity[lo:lo + m]
+        a_f = fluid_material_acceleration[lo:lo + m]
+        phi_hinder = solids_fraction[lo:lo + m]
+        phi_mix = mixture_solids_fraction[lo:lo + m]
+        v_p = particle_velocity[lo:lo + m]
+        omega_p = particle_angular_velocity[lo:lo + m]
+        a_p = previous_acceleration[lo:lo + m]
+        force_p = particle_force[lo:lo + m]
+        force_h = fluid_force_on_particle[lo:lo + m]
+        torque_p = fluid_torque[lo:lo + m]
         # (1) the arguments: |u - v_p|, |omega/2 - omega_p|, Re_p, eps = 1 - phi, Re_R, |omega|
         for t in range(m):
-            p = lo + t
-            phi = solids_fraction[p]
-            if phi > SOLIDS_FRACTION_CLIP:
-                phi = SOLIDS_FRACTION_CLIP
-                clipped += 1
-            if phi < 0.0:
-                phi = 0.0
-            dux = fluid_velocity[p, 0] - particle_velocity[p, 0]
-            duy = fluid_velocity[p, 1] - particle_velocity[p, 1]
-            duz = fluid_velocity[p, 2] - particle_velocity[p, 2]
+            phi = phi_hinder[t]
+            clipped += phi > SOLIDS_FRACTION_CLIP
+            phi = max(min(phi, SOLIDS_FRACTION_CLIP), 0.0)
+            dux = u_f[t, 0] - v_p[t, 0]
+            duy = u_f[t, 1] - v_p[t, 1]
+            duz = u_f[t, 2] - v_p[t, 2]
             # physics.md 4.3 / 11.3: relative rotation uses half the vorticity.
-            wx = fluid_vorticity[p, 0]
-            wy = fluid_vorticity[p, 1]
-            wz = fluid_vorticity[p, 2]
-            ox = 0.5 * wx - particle_angular_velocity[p, 0]
-            oy = 0.5 * wy - particle_angular_velocity[p, 1]
-            oz = 0.5 * wz - particle_angular_velocity[p, 2]
+            wx = w_f[t, 0]
+            wy = w_f[t, 1]
+            wz = w_f[t, 2]
+            ox = 0.5 * wx - omega_p[t, 0]
+            oy = 0.5 * wy - omega_p[t, 1]
+            oz = 0.5 * wz - omega_p[t, 2]
             vorticity_magnitude[t] = math.sqrt(wx * wx + wy * wy + wz * wz)
             slip = math.sqrt(dux * dux + duy * duy + duz * duz)
             rotation = math.sqrt(ox * ox + oy * oy + oz * oz)
@@ -458,17 +467,16 @@ def fluid_particle_forces_kernel(
                 relative_rotation[t], radius, viscosity)
         # (6) the forces
         for t in range(m):
-            p = lo + t
-            dux = fluid_velocity[p, 0] - particle_velocity[p, 0]
-            duy = fluid_velocity[p, 1] - particle_velocity[p, 1]
-            duz = fluid_velocity[p, 2] - particle_velocity[p, 2]
+            dux = u_f[t, 0] - v_p[t, 0]
+            duy = u_f[t, 1] - v_p[t, 1]
+            duz = u_f[t, 2] - v_p[t, 2]
             slip = slip_speed[t]
-            wx = fluid_vorticity[p, 0]
-            wy = fluid_vorticity[p, 1]
-            wz = fluid_vorticity[p, 2]
-            ox = 0.5 * wx - particle_angular_velocity[p, 0]
-            oy = 0.5 * wy - particle_angular_velocity[p, 1]
-            oz = 0.5 * wz - particle_angular_velocity[p, 2]
+            wx = w_f[t, 0]
+            wy = w_f[t, 1]
+            wz = w_f[t, 2]
+            ox = 0.5 * wx - omega_p[t, 0]
+            oy = 0.5 * wy - omega_p[t, 1]
+            oz = 0.5 * wz - omega_p[t, 2]
             rotation = relative_rotation[t]
 
             fx = 0.0
@@ -479,52 +487,52 @@ def fluid_particle_forces_kernel(
                 fx += k * dux
                 fy += k * duy
                 fz += k * duz
+            # a lift without slip, vorticity or rotation is 0 (its factor, then not finite, is
+            # selected away: adding that 0 changes at most the sign of a zero force)
             if use_shear_lift:
-                if slip > 0.0 and vorticity_magnitude[t] > 0.0:
-                    c = shear_lift_factor[t]
-                    fx += c * (duy * wz - duz * wy)
-                    fy += c * (duz * wx - dux * wz)
-                    fz += c * (dux * wy - duy * wx)
+                c = shear_lift_factor[t] if slip > 0.0 and vorticity_magnitude[t] > 0.0 else 0.0
+                fx += c * (duy * wz - duz * wy)
+                fy += c * (duz * wx - dux * wz)
+                fz += c * (dux * wy - duy * wx)
             if use_rotation_lift:
-                if slip > 0.0 and rotation > 0.0:
-                    c = rotation_lift_factor[t]
-                    fx += c * (oy * duz - oz * duy)
-                    fy += c * (oz * dux - ox * duz)
-                    fz += c * (ox * duy - oy * dux)
+                c = rotation_lift_factor[t] if slip > 0.0 and rotation > 0.0 else 0.0
+                fx += c * (oy * duz - oz * duy)
+                fy += c * (oz * dux - ox * duz)
+                fz += c * (ox * duy - oy * dux)
             # Fluid acceleration terms of eq. 7 (added mass + stress gradient).
             acc = fluid_density * (stress + c_m)
-            fx += acc * fluid_material_acceleration[p, 0]
-            fy += acc * fluid_material_acceleration[p, 1]
-            fz += acc * fluid_material_acceleration[p, 2]
+            fx += acc * a_f[t, 0]
+            fy += acc * a_f[t, 1]
+            fz += acc * a_f[t, 2]
             # F_h (physics.md 3.4): the same interaction terms minus the added-mass reaction
             # rho_f C_M dv_p/dt (from the previous step), and no gravity.
             reaction = fluid_density * c_m
-            fluid_force_on_particle[p, 0] = volume * (fx - reaction * previous_acceleration[p, 0])
-            fluid_force_on_particle[p, 1] = volume * (fy - reaction * previous_acceleration[p, 1])
-            fluid_force_on_particle[p, 2] = volume * (fz - reaction * previous_acceleration[p, 2])
+            force_h[t, 0] = volume * (fx - reaction * a_p[t, 0])
+            force_h[t, 1] = volume * (fy - reaction * a_p[t, 1])
+            force_h[t, 2] = volume * (fz - reaction * a_p[t, 2])
             if use_gravity:
                 # (rho_p - rho_bar) g = (1 - phi)(rho_p - rho_f) g: buoyancy plus the mean pressure
                 # gradient that holds the bed up (physics.md 4); no separate -V grad p.
                 # the mixture is the whole suspension, the bead included: rho_bar uses the whole
                 # phi even when the hindrance leaves the bead's own volume out (measured: with the
                 # hindrance phi here, a self-excluded paper bed carried 1.044 of its weight)
-                phi_mixture = min(max(mixture_solids_fraction[p], 0.0), SOLIDS_FRACTION_CLIP)
+                phi_mixture = min(max(phi_mix[t], 0.0), SOLIDS_FRACTION_CLIP)
                 w = (1.0 - phi_mixture) * buoyant_density
                 fx += w * gravity_x
                 fy += w * gravity_y
                 fz += w * gravity_z
-            particle_force[p, 0] = volume * fx
-            particle_force[p, 1] = volume * fy
-            particle_force[p, 2] = volume * fz
+            force_p[t, 0] = volume * fx
+            force_p[t, 1] = volume * fy
+            force_p[t, 2] = volume * fz
             if use_rotational_drag:
                 c = torque_factor[t]
-                fluid_torque[p, 0] = c * ox
-                fluid_torque[p, 1] = c * oy
-                fluid_torque[p, 2] = c * oz
+                torque_p[t, 0] = c * ox
+                torque_p[t, 1] = c * oy
+                torque_p[t, 2] = c * oz
             else:
-                fluid_torque[p, 0] = 0.0
-                fluid_torque[p, 1] = 0.0
-                fluid_torque[p, 2] = 0.0
+                torque_p[t, 0] = 0.0
+                torque_p[t, 1] = 0.0
+                torque_p[t, 2] = 0.0
         n_clipped += clipped
     return n_clipped
 
