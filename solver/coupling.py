@@ -73,7 +73,8 @@ def trilinear_weights(position, solid, periodic, nodes, weights):
             j = j_hi if a & 2 else j_lo
             k = k_hi if a & 1 else k_lo
             w = 0.0
-            if not solid[i, j, k]:
+            # unsigned: in range by construction, and numba then adds no negative-index select
+            if not solid[np.uint64(i), np.uint64(j), np.uint64(k)]:
                 w = ((sx if a & 4 else 1.0 - sx) * (sy if a & 2 else 1.0 - sy)
                      * (sz if a & 1 else 1.0 - sz))
             nodes[p, a] = (i * ny + j) * nz + k
@@ -141,7 +142,7 @@ def deposit_volume(nodes, weights, volume, phi):
         for a in range(8):
             w = weights[p, a]
             if w != 0.0:
-                flat[nodes[p, a]] += w * volume[p]
+                flat[np.uint64(nodes[p, a])] += w * volume[p]
 
 
 @njit(cache=True, parallel=True)
@@ -217,7 +218,7 @@ def interpolate_coupling_fields(node_fields, nodes, weights, volume, exclude_sel
         own = 0.0
         for c in range(8):
             wt = weights[p, c]
-            n = nodes[p, c]
+            n = np.uint64(nodes[p, c])  # unsigned: no negative-index wraparound per load
             u0 += wt * node_fields[n, NODE_MEAN_VELOCITY]
             u1 += wt * node_fields[n, NODE_MEAN_VELOCITY + 1]
             u2 += wt * node_fields[n, NODE_MEAN_VELOCITY + 2]
@@ -260,7 +261,7 @@ def spread_reaction_momentum(nodes, weights, fluid_on_particle, momentum):
         for a in range(8):
             w = weights[p, a]
             if w != 0.0:
-                n = nodes[p, a]
+                n = np.uint64(nodes[p, a])  # unsigned: no negative-index wraparound
                 flat[n] -= w * fluid_on_particle[p, 0]
                 flat[size + n] -= w * fluid_on_particle[p, 1]
                 flat[2 * size + n] -= w * fluid_on_particle[p, 2]
