@@ -749,13 +749,17 @@ def _particle_contacts(
     pairs = 0
     for s in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbours[s]
-        dx = position[j, 0] - xi0
-        dy = position[j, 1] - xi1
-        dz = position[j, 2] - xi2
+        # indexing with unsigned copies: in range by construction, and numba then adds no
+        # negative-index select to every access
+        s_u = np.uint64(s)
+        j_u = np.uint64(j)
+        dx = position[j_u, 0] - xi0
+        dy = position[j_u, 1] - xi1
+        dz = position[j_u, 2] - xi2
         dist_sq = dx * dx + dy * dy + dz * dz
         if dist_sq >= contact_distance_sq:
             if record:
-                pair_in_contact[s] = 0
+                pair_in_contact[s_u] = 0
             continue
         dist = math.sqrt(dist_sq)
         overlap = contact_distance - dist
@@ -764,12 +768,12 @@ def _particle_contacts(
         ny_ = dy * inverse_dist
         nz_ = dz * inverse_dist
         # v_c = v_i - v_j + (r w_i + r w_j) x n  (physics.md 6)
-        sx = radius * (wi0 + angular_velocity[j, 0])
-        sy = radius * (wi1 + angular_velocity[j, 1])
-        sz = radius * (wi2 + angular_velocity[j, 2])
-        vcx = (vi0 - velocity[j, 0]) + (sy * nz_ - sz * ny_)
-        vcy = (vi1 - velocity[j, 1]) + (sz * nx_ - sx * nz_)
-        vcz = (vi2 - velocity[j, 2]) + (sx * ny_ - sy * nx_)
+        sx = radius * (wi0 + angular_velocity[j_u, 0])
+        sy = radius * (wi1 + angular_velocity[j_u, 1])
+        sz = radius * (wi2 + angular_velocity[j_u, 2])
+        vcx = (vi0 - velocity[j_u, 0]) + (sy * nz_ - sz * ny_)
+        vcy = (vi1 - velocity[j_u, 1]) + (sz * nx_ - sx * nz_)
+        vcz = (vi2 - velocity[j_u, 2]) + (sx * ny_ - sy * nx_)
         sp0, sp1, sp2 = _find_spring(old_partner, old_spring, old_first, old_count, j)
         a0, a1, a2, b0, b1, b2, sp0, sp1, sp2 = spring_dashpot_contact(
             nx_, ny_, nz_, overlap, vcx, vcy, vcz, sp0, sp1, sp2, radius,
@@ -783,22 +787,22 @@ def _particle_contacts(
         ty += b1
         tz += b2
         if j < chunk_end:  # the partner is this thread's: its share now (it is summed later)
-            contact_force[j, 0] -= a0
-            contact_force[j, 1] -= a1
-            contact_force[j, 2] -= a2
-            contact_torque[j, 0] += b0
-            contact_torque[j, 1] += b1
-            contact_torque[j, 2] += b2
+            contact_force[j_u, 0] -= a0
+            contact_force[j_u, 1] -= a1
+            contact_force[j_u, 2] -= a2
+            contact_torque[j_u, 0] += b0
+            contact_torque[j_u, 1] += b1
+            contact_torque[j_u, 2] += b2
         else:
-            deferred[j] = 1
+            deferred[j_u] = 1
         if record:
-            pair_in_contact[s] = 1
-            pair_force[s, 0] = a0
-            pair_force[s, 1] = a1
-            pair_force[s, 2] = a2
-            pair_force[s, 3] = b0
-            pair_force[s, 4] = b1
-            pair_force[s, 5] = b2
+            pair_in_contact[s_u] = 1
+            pair_force[s_u, 0] = a0
+            pair_force[s_u, 1] = a1
+            pair_force[s_u, 2] = a2
+            pair_force[s_u, 3] = b0
+            pair_force[s_u, 4] = b1
+            pair_force[s_u, 5] = b2
         pairs += 1
         deepest, used, overflow = _keep_contact(j, overlap, sp0, sp1, sp2, deepest, used,
                                                 overflow, partner_new, spring_new, write)
