@@ -551,7 +551,11 @@ def _fields_at(velocity, velocity_previous, phi, solid, material_acceleration, n
                filter_weight, relax, i, j, k, iu, idn, sx, ju, jdn, sy, ku, kdn, sz):
     """``vorticity_and_material_acceleration`` at one node, given its difference stencil."""
     ny, nz = solid.shape[1], solid.shape[2]
-    row = (np.int64(i) * ny + j) * nz + k
+    row = np.uint64((np.int64(i) * ny + j) * nz + k)
+    # unsigned indices: in range by construction, and numba then adds no negative-index select
+    i, j, k = np.uint64(i), np.uint64(j), np.uint64(k)
+    iu, idn, ju, jdn = np.uint64(iu), np.uint64(idn), np.uint64(ju), np.uint64(jdn)
+    ku, kdn = np.uint64(ku), np.uint64(kdn)
     if solid[i, j, k]:
         for d in range(3):
             material_acceleration[d, i, j, k] = 0.0
