@@ -63,11 +63,14 @@ class ParticleParameters:
     "dry" (rho_p V_p; for collision verification without fluid).
     neighbour_skin: Verlet-list skin (lattice units); the list of pairs closer than 2 r_p + skin
     is rebuilt from a cell list whenever a bead has moved skin/2 (a numerical choice only: the
-    contacts found do not depend on it). 0.15: measured on the paper bed (DEM phase per step,
-    list builds included, 1 thread, 2026-12-17), against 0.1: 8 cm/s bed 9.58 against 9.80 ms,
-    22 cm/s bed (phi 0.12, a build every 3.5 steps with 0.1) 6.14 against 6.64, the freshly
-    packed bed at rest 4.34 against 4.12 (more list entries, no builds); 0.2 gained a little
-    more in the moving beds and lost 0.4 ms at rest.
+    contacts found do not depend on it). 0.2: measured on the campaign's own beds (the beds
+    of four runs' checkpoints, skins alternated step by step in one process, 80-100 steps, 1
+    thread, 2026-12-17), DEM phase per step with its list builds, 0.2 against 0.15: 6 cm/s at
+    5.2 s 11.36 against 11.54 ms, 8 cm/s at 0.86 s 10.29 against 10.40, 9.45 cm/s at 5.2 s
+    10.65 against 11.03, 22 cm/s at 2.29 s 7.76 against 8.11; 0.25 and 0.3 gained nothing
+    more at 22 cm/s (7.74, 7.70) and lost in the denser beds.
+    (It loses about 0.2 ms against 0.15 in the freshly packed bed at rest, which no run of
+    the campaign stays in; docs/performance.md.)
     """
 
     radius: float = 0.258
@@ -89,7 +92,7 @@ class ParticleParameters:
     drag_form: str = "DF"
     mass_model: str = "virtual"
     dem_substeps: int = 10
-    neighbour_skin: float = 0.15
+    neighbour_skin: float = 0.2
 
     def __post_init__(self):
         _positive("radius", self.radius)
