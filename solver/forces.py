@@ -46,6 +46,7 @@ NEWTON_DRAG_COEFFICIENT = 0.44
 # Saffman (1965) lift constant in Mei's (1992) coefficient form C_LS = 4.1126/sqrt(Re_S) f
 # (Sommerfeld 2000; OpenFOAM SaffmanMeiLiftForce.C). 4.1126 = 6.46 * 2/pi rounded as published.
 SAFFMAN_MEI_CONSTANT = 4.1126
+MEI_LOW_REYNOLDS_END = 40.0  # Mei's correction: the exp(-Re_p/10) branch up to Re_p = 40
 
 # Rotational drag: Rubinow & Keller (1961) up to Re_R = 32, Dennis, Singh & Ingham (1980) above.
 ROTATIONAL_STOKES_REGIME_END = 32.0
@@ -219,7 +220,7 @@ def mei_lift_correction(particle_reynolds, shear_reynolds):
 def _mei_lift_correction_of_exponential(particle_reynolds, shear_reynolds, decay):
     """``mei_lift_correction`` given decay = exp(-Re_p/10)."""
     beta_star = shear_reynolds / (2.0 * particle_reynolds)
-    if particle_reynolds <= 40.0:
+    if particle_reynolds <= MEI_LOW_REYNOLDS_END:
         a = 0.3314 * math.sqrt(beta_star)
         return (1.0 - a) * decay + a
     return min(1.0, 0.0524 * math.sqrt(beta_star * particle_reynolds))
@@ -437,9 +438,19 @@ def fluid_particle_forces_kernel(
             log_drag_re = log_reynolds[t] + superficial * log_porosity[t]
             gaussian[t] = vecmath.exp(_hindrance_gaussian_argument(log_drag_re))
             reynolds_power[t] = vecmath.exp(SCHILLER_NAUMANN_EXPONENT * log_drag_re)
-            mei_decay[t] = vecmath.exp(-reynolds[t] / 10.0)
             obd_power[t] = vecmath.exp(_oesterle_bui_dinh_power_argument(log_reynolds[t],
                                                                            log_rotation_reynolds[t]))
+        # exp(-Re_p/10) enters only Mei's branch for Re_p <= 40: taken for the chunks that
+        # have such a bead (none in the paper's beds, where 99 % of the beads have Re_p > 120)
+        low_reynolds = False
+        for t in range(m):
+            low_reynolds |= reynolds[t] <= MEI_LOW_REYNOLDS_END
+        if low_reynolds:
+            for t in range(m):
+                mei_decay[t] = vecmath.exp(-reynolds[t] / 10.0)
+        else:
+            for t in range(m):
+                mei_decay[t] = 0.0  # not used
         # (4) the two that need the first ones: eps^(offset - beta) and the lift's decay
         for t in range(m):
             beta = _hindrance_exponent_of_gaussian(gaussian[t])

@@ -81,8 +81,36 @@ def test_rotation_lift_term_is_the_oesterle_bui_dinh_closure():
                                    atol=0)
 
 
-def test_shear_lift_term_is_the_saffman_mei_closure():
-    case, params, out = _term_alone("shear_lift")
+def _case_with_a_high_reynolds_chunk():
+    """The random case, 160 beads, with the first chunk of the kernel (FORCE_CHUNK beads) all
+    above Re_p = 40: the kernel skips exp(-Re_p/10) for such a chunk (only Mei's branch for
+    Re_p <= 40 uses it), the second and third chunks mix both branches."""
+    state, u, w, phi = _case(n=160, seed=12)
+    params = _only("shear_lift")
+    first = slice(0, forces.FORCE_CHUNK)
+    du = u[first] - state.velocity[first]
+    # Re_p between 50 and 5000 (the closure's own Re_p from |du|)
+    target = np.exp(np.random.default_rng(3).uniform(np.log(50), np.log(5000), du.shape[0]))
+    speed = target * params.viscosity / (2.0 * params.radius)
+    u[first] = state.velocity[first] + du * (speed / np.linalg.norm(du, axis=1))[:, None]
+    return (state, u, w, phi), params
+
+
+@pytest.mark.parametrize("chunks", ["mixed", "one_high_reynolds"])
+def test_shear_lift_term_is_the_saffman_mei_closure(chunks):
+    if chunks == "mixed":
+        case, params, out = _term_alone("shear_lift")
+    else:
+        case, params = _case_with_a_high_reynolds_chunk()
+        out = _kernel(params, case)
+        re_first = 2.0 * params.radius * np.linalg.norm(
+            case[1][:forces.FORCE_CHUNK] - case[0].velocity[:forces.FORCE_CHUNK], axis=1
+        ) / params.viscosity
+        re_rest = 2.0 * params.radius * np.linalg.norm(
+            case[1][forces.FORCE_CHUNK:] - case[0].velocity[forces.FORCE_CHUNK:], axis=1
+        ) / params.viscosity
+        assert re_first.min() > forces.MEI_LOW_REYNOLDS_END
+        assert re_rest.min() < forces.MEI_LOW_REYNOLDS_END < re_rest.max()
     state, u, w, _ = case
     d = 2.0 * params.radius
     for p in range(len(u)):
