@@ -333,7 +333,7 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, in
     solid face adds a selected 0.0 instead of being skipped, a solid node stores a selected
     0.0), the end layers and the inlet layers the face-by-face form (``_mass_source_at``). Same
     result bit for bit (-0.0 may read +0.0); measured on the 22 cm/s paper bed, 1 thread, old
-    and new alternated: 0.34 of the face-by-face kernel's time over its 86 layers
+    and new alternated: 0.19-0.25 of the face-by-face kernel's time over its 86 layers
     (docs/performance.md). ``general_only`` runs the face-by-face form everywhere (tests
     compare the two).
     """
@@ -370,7 +370,9 @@ def _mass_source_interior(phi, phi_previous, velocity, density, solid, out, i, j
     mean of the two rho u, a closed or solid face selected away. Each array is read through a
     1-D view of the column (with a halo of one layer for the z faces), so that every index is
     provably non-negative: numba's negative-index wraparound select would otherwise keep the
-    loop scalar (measured: 0.51 against 0.81 ms on the 22 cm/s paper bed)."""
+    loop scalar (so would a call: _inverse_fluid_fraction is inlined). The loop vectorizes
+    (<4 x double> in its LLVM IR); measured on the 22 cm/s paper bed, 1 thread, alternated:
+    0.19-0.25 of the face-by-face form's time, against 0.31-0.34 when indexed as 3-D arrays."""
     z = slice(k_first, k_end)
     halo = slice(k_first - 1, k_end + 1)
     phi_c = phi[i, j, halo]
@@ -476,7 +478,7 @@ def _mass_source_at(phi, phi_previous, velocity, density, solid, periodic, inlet
     return _inverse_fluid_fraction(own) * (mass * (own - phi_previous[i, j, k]) + exchange)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: a call keeps the interior loops scalar
 def _inverse_fluid_fraction(phi):
     return 1.0 / (1.0 - min(phi, MAX_SOLIDS_FRACTION))
 
@@ -662,9 +664,9 @@ def momentum_to_force(momentum, phi, solid, periodic, share, force, k_first=0, k
 
     The layers with both z neighbours inside the lattice run without a branch per node (a
     missing neighbour's G and a solid node's force are selected away), the two end layers node
-    by node (``_momentum_force_at``); the same result bit for bit (-0.0 may read +0.0). The
-    interior (``_momentum_force_interior``) vectorizes. Measured on the 22 cm/s paper bed, 1
-    thread, old and new alternated: 0.48 of the node-by-node kernel's time over its 86 layers
+    by node (``_momentum_force_at``); the same result bit for bit (-0.0 may read +0.0).
+    Measured (``_momentum_force_interior``) on the 22 cm/s paper bed, 1 thread, old and new
+    alternated: 0.42-0.48 of the node-by-node kernel's time over its 86 layers
     (docs/performance.md). ``general_only`` runs the node-by-node form everywhere (tests
     compare the two)."""
     nc, nx, ny, nz = momentum.shape
@@ -696,7 +698,9 @@ def _momentum_force_interior(momentum, phi, solid, share, force, i, j, ip, im, j
     z neighbours: the arithmetic of _momentum_force_at, a missing neighbour's G and a solid
     node's force selected away, the three components written out. Every array is read through
     a 1-D view of a column (with a halo of one layer for the z neighbours), so that every index
-    is provably non-negative and the loop vectorizes (as in _mass_source_interior)."""
+    is provably non-negative (as in _mass_source_interior). This loop does not vectorize (with
+    three stores LLVM would need too many run-time alias checks); a loop per component does,
+    but was measured no faster (0.47 against 0.48 of the node-by-node form), so it stays one."""
     z = slice(k_first, k_end)
     halo = slice(k_first - 1, k_end + 1)
     solid_c = solid[i, j, halo]
@@ -710,10 +714,12 @@ def _momentum_force_interior(momentum, phi, solid, share, force, i, j, ip, im, j
     g0_ym, g1_ym, g2_ym = momentum[0, i, jm, z], momentum[1, i, jm, z], momentum[2, i, jm, z]
     f0, f1, f2 = force[0, i, j, z], force[1, i, j, z], force[2, i, j, z]
     for t in range(k_end - k_first):
-        # a missing (closed edge) or solid neighbour exchanges nothing
-        open_faces = ((has_ip & (not solid_xp[t])) + (has_im & (not solid_xm[t]))
-                      + (has_jp & (not solid_yp[t])) + (has_jm & (not solid_ym[t]))
-                      + (not solid_c[t + 2]) + (not solid_c[t]))
+        # a missing (closed edge) or solid neighbour exchanges nothing; counted in floats
+        # (the same integer values): AVX2 has no vector conversion from 64-bit integers, and
+        # a scalar one keeps the loop scalar
+        open_faces = (_one_if(has_ip & (not solid_xp[t])) + _one_if(has_im & (not solid_xm[t]))
+                      + _one_if(has_jp & (not solid_yp[t])) + _one_if(has_jm & (not solid_ym[t]))
+                      + _one_if(not solid_c[t + 2]) + _one_if(not solid_c[t]))
         keep = 1.0 - share * open_faces
         inv_fraction = 1.0 / (1.0 - min(phi_c[t], MAX_SOLIDS_FRACTION))
         wall = solid_c[t + 1]
@@ -723,6 +729,11 @@ def _momentum_force_interior(momentum, phi, solid, share, force, i, j, ip, im, j
                                            has_jp, has_jm, keep, share) * inv_fraction
         f2[t] = 0.0 if wall else _smoothed(g2, g2_xp, g2_xm, g2_yp, g2_ym, t, has_ip, has_im,
                                            has_jp, has_jm, keep, share) * inv_fraction
+
+
+@njit(cache=True, inline="always")
+def _one_if(flag):
+    return 1.0 if flag else 0.0
 
 
 @njit(cache=True, inline="always")
