@@ -305,6 +305,23 @@ _NROWS = 19
 _TINY = 1e-300  # keeps vecmath.log's argument normal where Re is 0 (that log is then unused)
 
 
+@njit(cache=True, inline="always")
+def _slip_vorticity_rotation(fluid_velocity, particle_velocity, fluid_vorticity,
+                             particle_angular_velocity, t):
+    """Bead t's slip u - v_p, the fluid's vorticity w and the relative rotation
+    Omega = w/2 - omega_p (physics.md 4.3 / 11.3: half the vorticity), as nine scalars."""
+    dux = fluid_velocity[t, 0] - particle_velocity[t, 0]
+    duy = fluid_velocity[t, 1] - particle_velocity[t, 1]
+    duz = fluid_velocity[t, 2] - particle_velocity[t, 2]
+    wx = fluid_vorticity[t, 0]
+    wy = fluid_vorticity[t, 1]
+    wz = fluid_vorticity[t, 2]
+    ox = 0.5 * wx - particle_angular_velocity[t, 0]
+    oy = 0.5 * wy - particle_angular_velocity[t, 1]
+    oz = 0.5 * wz - particle_angular_velocity[t, 2]
+    return dux, duy, duz, wx, wy, wz, ox, oy, oz
+
+
 # error_model="numpy": the python model guards every division with a branch, which keeps the
 # loops over the rows scalar (vecmath); every division here has a nonzero divisor
 @njit(parallel=True, cache=True, error_model="numpy")
@@ -407,16 +424,8 @@ def fluid_particle_forces_kernel(
             phi = phi_hinder[t]
             clipped += phi > SOLIDS_FRACTION_CLIP
             phi = max(min(phi, SOLIDS_FRACTION_CLIP), 0.0)
-            dux = u_f[t, 0] - v_p[t, 0]
-            duy = u_f[t, 1] - v_p[t, 1]
-            duz = u_f[t, 2] - v_p[t, 2]
-            # physics.md 4.3 / 11.3: relative rotation uses half the vorticity.
-            wx = w_f[t, 0]
-            wy = w_f[t, 1]
-            wz = w_f[t, 2]
-            ox = 0.5 * wx - omega_p[t, 0]
-            oy = 0.5 * wy - omega_p[t, 1]
-            oz = 0.5 * wz - omega_p[t, 2]
+            dux, duy, duz, wx, wy, wz, ox, oy, oz = _slip_vorticity_rotation(u_f, v_p, w_f,
+                                                                             omega_p, t)
             vorticity_magnitude[t] = math.sqrt(wx * wx + wy * wy + wz * wz)
             slip = math.sqrt(dux * dux + duy * duy + duz * duz)
             rotation = math.sqrt(ox * ox + oy * oy + oz * oz)
@@ -478,16 +487,9 @@ def fluid_particle_forces_kernel(
                 relative_rotation[t], radius, viscosity)
         # (6) the forces
         for t in range(m):
-            dux = u_f[t, 0] - v_p[t, 0]
-            duy = u_f[t, 1] - v_p[t, 1]
-            duz = u_f[t, 2] - v_p[t, 2]
+            dux, duy, duz, wx, wy, wz, ox, oy, oz = _slip_vorticity_rotation(u_f, v_p, w_f,
+                                                                             omega_p, t)
             slip = slip_speed[t]
-            wx = w_f[t, 0]
-            wy = w_f[t, 1]
-            wz = w_f[t, 2]
-            ox = 0.5 * wx - omega_p[t, 0]
-            oy = 0.5 * wy - omega_p[t, 1]
-            oz = 0.5 * wz - omega_p[t, 2]
             rotation = relative_rotation[t]
 
             fx = 0.0
