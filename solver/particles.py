@@ -66,7 +66,7 @@ class ParticleParameters:
     contacts found do not depend on it). 0.2: measured on the campaign's own beds (the beds
     of four runs' checkpoints, skins alternated step by step in one process, 80-100 steps, 1
     thread, 2026-12-17), DEM phase per step with its list builds, 0.2 against 0.15: 6 cm/s at
-    5.2 s 11.36 against 11.54 ms, 8 cm/s at 0.86 s 10.29 against 10.40, 9.45 cm/s at 5.2 s
+    5.3 s 11.36 against 11.54 ms, 8 cm/s at 0.86 s 10.29 against 10.40, 9.45 cm/s at 5.2 s
     10.65 against 11.03, 22 cm/s at 2.29 s 7.76 against 8.11; 0.25 and 0.3 gained nothing
     more at 22 cm/s (7.74, 7.70) and lost in the denser beds.
     (It loses about 0.2 ms against 0.15 in the freshly packed bed at rest, which no run of
