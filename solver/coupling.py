@@ -280,9 +280,15 @@ def _step_index(idx, step, size, periodic):
 
 @njit(cache=True)
 def _face_mass_flux(density, velocity, axis, ni, nj, nk, rho_u_own):
-    """rho u along ``axis`` on the face between a node and its neighbour: the mean of the two
-    nodes' rho u (to leading order the mass the LB streams across the face)."""
-    return 0.5 * (rho_u_own + density[ni, nj, nk] * velocity[axis, ni, nj, nk])
+    """rho u along ``axis`` on the face between a node and its neighbour (ni, nj, nk)."""
+    return _mean_mass_flux(rho_u_own, density[ni, nj, nk], velocity[axis, ni, nj, nk])
+
+
+@njit(cache=True, inline="always")
+def _mean_mass_flux(rho_u_own, rho_neighbour, u_neighbour):
+    """The mass flux across a face: the mean of the two nodes' rho u (to leading order the mass
+    the LB streams across the face)."""
+    return 0.5 * (rho_u_own + rho_neighbour * u_neighbour)
 
 
 @njit(cache=True, parallel=True)
@@ -417,7 +423,7 @@ def _mass_source_interior(phi, phi_previous, velocity, density, solid, out, i, j
 def _face_exchange(rho_u_own, rho_neighbour, u_neighbour, jump, is_open, exchange):
     """exchange + (1/2) J jump across an open face, J the mean of the two nodes' rho u (the
     arithmetic of _mass_source_at); a closed face adds a selected 0."""
-    face = 0.5 * (0.5 * (rho_u_own + rho_neighbour * u_neighbour))
+    face = 0.5 * _mean_mass_flux(rho_u_own, rho_neighbour, u_neighbour)
     return exchange + (face * jump if is_open else 0.0)
 
 
@@ -487,16 +493,8 @@ def _inverse_fluid_fraction(phi):
 def _difference_indices(idx, size, periodic):
     """Up and down neighbours of a central difference and its 1/spacing: one-sided (1) at the
     ends of a closed axis, central (1/2) elsewhere."""
-    up = _step_index(idx, 1, size, periodic)
-    down = _step_index(idx, -1, size, periodic)
-    scale = 0.5
-    if up < 0:
-        up = np.int64(idx)
-        scale = 1.0
-    if down < 0:
-        down = np.int64(idx)
-        scale = 1.0
-    return up, down, scale
+    up, down, has_up, has_down = _column_neighbours(np.int64(idx), size, periodic)
+    return up, down, 0.5 if has_up and has_down else 1.0
 
 
 # the per-node record a bead gathers (``CouplingWorkspace.node_fields``): the mean of the last
@@ -721,7 +719,7 @@ def _momentum_force_interior(momentum, phi, solid, share, force, i, j, ip, im, j
                       + _one_if(has_jp & (not solid_yp[t])) + _one_if(has_jm & (not solid_ym[t]))
                       + _one_if(not solid_c[t + 2]) + _one_if(not solid_c[t]))
         keep = 1.0 - share * open_faces
-        inv_fraction = 1.0 / (1.0 - min(phi_c[t], MAX_SOLIDS_FRACTION))
+        inv_fraction = _inverse_fluid_fraction(phi_c[t])
         wall = solid_c[t + 1]
         f0[t] = 0.0 if wall else _smoothed(g0, g0_xp, g0_xm, g0_yp, g0_ym, t, has_ip, has_im,
                                            has_jp, has_jm, keep, share) * inv_fraction
@@ -779,7 +777,7 @@ def _momentum_force_at(momentum, phi, solid, periodic, share, force, i, j, k):
     if km >= 0 and not solid[i, j, km]:
         open_faces += 1
     keep = 1.0 - share * open_faces
-    inv_fraction = 1.0 / (1.0 - min(phi[i, j, k], MAX_SOLIDS_FRACTION))
+    inv_fraction = _inverse_fluid_fraction(phi[i, j, k])
     for c in range(nc):
         neighbours = 0.0
         if ip >= 0:
