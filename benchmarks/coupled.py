@@ -42,6 +42,11 @@ def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml", checkp
         params = load_config(cfg, warn=False).lattice()
         bed = FluidizedBed(params)
         bed.load_state_arrays({k[4:]: v for k, v in state.items() if k.startswith("bed_")})
+        # a checkpoint keeps the beads in the order they had when it was written; a running
+        # bed is re-sorted every numerics.particle_sort_interval steps, so time it sorted
+        if bed.particle_sort_interval:
+            bed.sort_particles()
+            bed.coupling.update_weights(bed.particles.position)
     else:
         overrides = [f"numerics.precision={precision}"] if precision else []
         params = load_config(config, overrides=overrides).lattice()
