@@ -334,10 +334,14 @@ class ContactDiagnostics(NamedTuple):
 
 
 @njit(parallel=True, cache=True)
-def half_kick_and_drift(position, velocity, external_force, contact_force, inverse_mass, dt):
-    """v += dt/2 (F_ext + F_c)/m; x += dt v."""
+def half_kick_and_drift(position, velocity, external_force, contact_force, inverse_mass, dt,
+                        velocity_start):
+    """v += dt/2 (F_ext + F_c)/m; x += dt v. The first pass of a fluid step: velocity_start
+    receives v before the kick (``half_kick_and_spin`` turns it into the step's dv), which
+    saves a copy and a subtraction over the beads."""
     for i in prange(position.shape[0]):
         for d in range(3):
+            velocity_start[i, d] = velocity[i, d]
             v = velocity[i, d] + 0.5 * dt * inverse_mass * (external_force[i, d] + contact_force[i, d])
             velocity[i, d] = v
             position[i, d] += dt * v
@@ -362,12 +366,16 @@ def kick_spin_and_drift(
 @njit(parallel=True, cache=True)
 def half_kick_and_spin(
     velocity, angular_velocity, external_force, contact_force, external_torque, contact_torque,
-    inverse_mass, inverse_inertia, dt,
+    inverse_mass, inverse_inertia, dt, velocity_change,
 ):
-    """v += dt/2 (F_ext + F_c)/m; omega += dt (T_ext + T_c)/I (explicit, physics.md 6)."""
+    """v += dt/2 (F_ext + F_c)/m; omega += dt (T_ext + T_c)/I (explicit, physics.md 6). The last
+    pass of a fluid step: velocity_change holds v at the step's start (``half_kick_and_drift``)
+    and receives v_end - v_start."""
     for i in prange(velocity.shape[0]):
         for d in range(3):
-            velocity[i, d] += 0.5 * dt * inverse_mass * (external_force[i, d] + contact_force[i, d])
+            v = velocity[i, d] + 0.5 * dt * inverse_mass * (external_force[i, d] + contact_force[i, d])
+            velocity[i, d] = v
+            velocity_change[i, d] = v - velocity_change[i, d]
             angular_velocity[i, d] += dt * inverse_inertia * (external_torque[i, d] + contact_torque[i, d])
 
 
@@ -479,10 +487,11 @@ def advance_particles(state, params, walls, external_force, external_torque=None
         # forces at the current positions, springs not advanced (dt = 0)
         _evaluate_contacts(state, params, walls, 0.0, chunk_diagnostics)
         state.contact_forces_current = True
-    v_start = state.velocity.copy()
     deepest = 0.0
     overflow = 0
-    half_kick_and_drift(state.position, state.velocity, f_ext, state.contact_force, inverse_mass, dt)
+    # previous_acceleration holds v_start until the last pass makes it (v_end - v_start)/1
+    half_kick_and_drift(state.position, state.velocity, f_ext, state.contact_force, inverse_mass,
+                        dt, state.previous_acceleration)
     for sub in range(n_sub):
         _evaluate_contacts(state, params, walls, dt, chunk_diagnostics)
         if sub < n_sub - 1:
@@ -493,12 +502,11 @@ def advance_particles(state, params, walls, external_force, external_torque=None
         else:
             half_kick_and_spin(
                 state.velocity, state.angular_velocity, f_ext, state.contact_force, t_ext,
-                state.contact_torque, inverse_mass, inverse_inertia, dt,
+                state.contact_torque, inverse_mass, inverse_inertia, dt, state.previous_acceleration,
             )
         deepest = max(deepest, float(chunk_diagnostics[:, 0].max()))
         overflow += int(chunk_diagnostics[:, 1].sum())
     n_contacts = int(chunk_diagnostics[:, 2].sum())
-    np.subtract(state.velocity, v_start, out=state.previous_acceleration)
     ratio = deepest / params.radius
     # physics.md 6: log overlaps above 5 % of r_p; once per state, then only when the record
     # grows by a further 20 %, so a statically loaded bed does not flood the log
