@@ -801,7 +801,20 @@ def bead_layers(z):
     excluded inlet layers)."""
     if z.size == 0:
         return 0, 0
-    return int(math.floor(float(z.min()))) - 1, int(math.floor(float(z.max()))) + 3
+    low, high = _value_range(z)
+    return int(math.floor(low)) - 1, int(math.floor(high)) + 3
+
+
+@njit(cache=True)
+def _value_range(values):
+    """(min, max) of a 1-D array in one pass. numpy's z.min() and z.max() on the strided
+    column position[:, 2] took 0.13 ms a step between them on the paper bed."""
+    low = values[0]
+    high = values[0]
+    for v in values:
+        low = min(low, v)
+        high = max(high, v)
+    return float(low), float(high)
 
 
 def active_layers(layers_now, layers_before, margin, nz, periodic_z):
