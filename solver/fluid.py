@@ -35,6 +35,7 @@ import numpy as np
 from numba import njit, prange
 
 from .lattice import MOVING_VELOCITIES, Lattice, get_lattice
+from .prefetch import CACHE_LINE_BYTES, prefetch_read
 
 __all__ = ["FluidSolver", "COLLISIONS", "fused_step"]
 
@@ -133,11 +134,32 @@ def _node_moments(values, c, nq):
     return rho, jx, jy, jz
 
 
+@njit(cache=True, inline="always")
+def _prefetch_column_sources(f_src, column_class, c, opp, i, j, line):
+    """Prefetch the rows the gather of column (i, j) pulls: f_q from column (i, j) - c_q,
+    or the column's own f_opp(q) where that column is solid or outside (bounce-back). The gather
+    reads 19 rows from 9 columns, more streams than the hardware prefetcher follows: asked for
+    one column ahead, the fluid kernel took 0.96 of its time on the paper bed (1 thread, float32,
+    caches evicted before each call) and 0.92 (median) with a memory-bound process beside it."""
+    nx, ny = column_class.shape
+    nz = f_src.shape[3]
+    for q in range(c.shape[0]):
+        si = i - c[q, 0]
+        sj = j - c[q, 1]
+        if si < 0 or si >= nx or sj < 0 or sj >= ny or column_class[si, sj] == 1:
+            # (a periodic wrap is not followed: the hint then names the own row, still in range)
+            for k in range(0, nz, line):
+                prefetch_read(f_src, (opp[q], i, j, k))
+        else:
+            for k in range(0, nz, line):
+                prefetch_read(f_src, (q, si, sj, k))
+
+
 def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source,
                solid, fluidity, columns, column_class, wall_u, has_wall_u,
                c, cf, w, opp, row_offset, cf_full, w_full, pflags, hybrid, bgk,
                has_inlet, k_in, u_in, inlet_closure, has_outlet, outlet_closure,
-               prm, nthreads):
+               prm, nthreads, prefetch):
     """One fused step: gather (stream + bounce-back + open-end closures), collide, write.
 
     f_src holds the post-collision populations of the previous step, f_dst receives the new
@@ -147,7 +169,8 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
     0 (all fluid), 1 (all solid) or 2 (mixed) for every column. ``c`` is the int velocity set,
     ``cf`` the same as floats of the population dtype; ``cf_full``/``w_full`` are the 19
     scratch-row velocities and weights (rest first; weight 0 there on FCHC18). ``prm`` holds the
-    scalars (P_*).
+    scalars (P_*). With ``prefetch`` each column asks for the next column's source rows
+    before its own gather (no change to any value).
     """
     nq = c.shape[0]
     nx, ny, nz = solid.shape
@@ -174,6 +197,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
     ramp = prm[P_RAMP]
     rho_ref = prm[P_RHO0]
     drho_anchor = prm[P_RHO_OUT] - rho_ref
+    line = max(CACHE_LINE_BYTES // f_src.itemsize, 1)
     for chunk in prange(nchunks):
         c_lo = (chunk * ncols) // nchunks
         c_hi = ((chunk + 1) * ncols) // nchunks
@@ -219,6 +243,9 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
             uin_column = zero
             if has_inlet:
                 uin_column = u_in[i, j] * ramp
+            if prefetch and ci + 1 < c_hi:
+                _prefetch_column_sources(f_src, column_class, c, opp, columns[ci + 1, 0],
+                                         columns[ci + 1, 1], line)
             for k0 in range(0, nz, BLOCK):
                 n = min(BLOCK, nz - k0)
                 # ---- gather: pull streaming with half-way bounce-back (physics.md 7.1)
@@ -797,6 +824,8 @@ class FluidSolver:
         if threads is not None and int(threads) < 1:
             raise ValueError(f"threads: got {threads!r}; need >= 1 or None")
         self.threads = None if threads is None else int(threads)
+        # software prefetch of the next column's source rows (solver.prefetch): no value changes
+        self.prefetch = True
 
         q = lat.q
         self._c = np.ascontiguousarray(lat.c.astype(np.int64))
@@ -933,7 +962,8 @@ class FluidSolver:
                            self._c, self._cf, self._w, self._opp, self._row_offset, self._cf_full, self._w_full,
                            self._pflags, hybrid, self.collision == "bgk",
                            self.inlet is not None, k_in, self._u_in, inlet_closure,
-                           self.outlet is not None, outlet_closure, self._prm, nthreads)
+                           self.outlet is not None, outlet_closure, self._prm, nthreads,
+                           self.prefetch)
                 self._current = dst
                 self.time_step += 1
         finally:
