@@ -17,9 +17,9 @@ port can follow it one thread per particle:
   sum and its exact negative to the partner's, so Newton's third law holds exactly. The beads
   of a thread's chunk are swept in increasing index, so every bead's force is summed in one
   fixed order (the pairs it is the partner of, by increasing owner; its own pairs; its
-  walls). A partner in another thread's chunk is not written: the shares are recorded, the
-  partner is marked deferred, and a second pass re-sums the deferred beads from the records
-  (through the list's transpose) in the same order. No atomics, no write races, and the
+  walls). A partner in another thread's chunk is not written: the shares are recorded, and
+  a second pass re-sums the beads that can have such a partner (the first few of each chunk)
+  from the records (through the list's transpose) in the same order. No atomics, no write races, and the
   result is bitwise independent of the thread count; a ``numba.cuda`` port would need atomics
   or the recorded form for every bead. The first design evaluated every pair twice, once from
   each side (gather-only); on the 8 cm/s paper bed (1 contact per bead, 6.4 list entries) the
@@ -558,7 +558,6 @@ def contact_forces_kernel(
     pair_in_contact,
     wall_force,
     wall_in_contact,
-    deferred,
     contact_force,
     contact_torque,
     chunk_diagnostics,
@@ -582,7 +581,7 @@ def contact_forces_kernel(
     without advancing them).
     Scratch, used only with more than one chunk: pair_force (E, 6) and pair_in_contact (E,)
     uint8, E >= len(neighbours), one row per list entry; wall_force (N, 3, 6) and
-    wall_in_contact (N, 3); deferred (N,) uint8.
+    wall_in_contact (N, 3).
     chunk_diagnostics (T, 3): the particles are split into T contiguous chunks (T = the number of
     threads, one chunk each); row c receives, over chunk c, the largest overlap, the contacts
     beyond MAX_CONTACTS_PER_BEAD (their spring restarts from zero next time; should stay 0) and the
@@ -594,24 +593,40 @@ def contact_forces_kernel(
     increasing index, so every bead's force is summed in one fixed order: the pairs it is the
     partner of, by increasing owner, then its own pairs, then its walls. Within a chunk that
     is what a sweep does. A partner in a later chunk belongs to another thread: its share is
-    not added but recorded (pair_force, and the walls and own pairs of every bead), the
-    partner is marked ``deferred``, and a second pass re-sums every deferred bead from the
-    records in the same fixed order, so the result is bitwise that of one thread."""
+    not added but recorded (pair_force), and a second pass re-sums such beads from the
+    records in the same fixed order, so the result is bitwise that of one thread. Only the
+    first beads of each chunk can have an owner in an earlier chunk; each chunk finds the
+    last one (``shared_end``: the list is sorted by owner, so bead i has an owner before
+    the chunk exactly when its first transpose entry lies before the chunk's first entry),
+    records the shares of its beads below it (their own pairs and walls, and so, the owner
+    being the lower index, all pairs among them) and those given to later chunks, and the
+    second pass re-sums the beads chunk_start .. shared_end - 1 of every later chunk. A
+    bead there without a share from an earlier chunk is summed again to the same bits.
+    Recording every bead instead cost a third of the two-thread kernel (DEM benchmark bed,
+    phi = 0.4; docs/performance.md)."""
     n = position.shape[0]
     nchunks = chunk_diagnostics.shape[0]
     record = nchunks > 1
-    for i in prange(n):
-        for d in range(3):
-            contact_force[i, d] = 0.0
-            contact_torque[i, d] = 0.0
-        if record:
-            deferred[i] = 0
+    shared_end = np.empty(nchunks, dtype=np.int64)
     for chunk in prange(nchunks):
         chunk_deepest = 0.0
         chunk_overflow = 0
         chunk_contacts = 0
         chunk_start = (chunk * n) // nchunks
         chunk_end = ((chunk + 1) * n) // nchunks
+        # a chunk's beads receive shares only from this thread (the others record theirs),
+        # so each thread zeroes its own chunk
+        first_entry = neighbour_offsets[chunk_start]
+        last_shared = chunk_start
+        for i in range(chunk_start, chunk_end):
+            for d in range(3):
+                contact_force[i, d] = 0.0
+                contact_torque[i, d] = 0.0
+            if record:
+                r = reverse_offsets[i]
+                if r < reverse_offsets[i + 1] and reverse_entries[r] < first_entry:
+                    last_shared = i + 1
+        shared_end[chunk] = last_shared
         # the new history is written in bead order, each bead's contacts after the last
         # bead's: read and written as two streams (16 fixed slots per bead, rows 128 and 384
         # bytes apart, cost a cache miss per bead with a contact: 5.4 against 3.6 ms a call)
@@ -620,8 +635,9 @@ def contact_forces_kernel(
             deepest, overflow, used, pairs = _particle_contacts(
                 i, position, velocity, angular_velocity, radius, contact_law, walls, dt,
                 neighbour_offsets, neighbours, partner, spring, history_start[i], count[i],
-                partner_next, spring_next, write, record, chunk_end, pair_force, pair_in_contact,
-                wall_force, wall_in_contact, deferred, contact_force, contact_torque)
+                partner_next, spring_next, write, record and i < last_shared, record, chunk_end,
+                pair_force, pair_in_contact, wall_force, wall_in_contact, contact_force,
+                contact_torque)
             history_start[i] = write
             count[i] = used
             write += used
@@ -633,8 +649,8 @@ def contact_forces_kernel(
         chunk_diagnostics[chunk, 1] = chunk_overflow
         chunk_diagnostics[chunk, 2] = chunk_contacts
     if record:
-        for j in prange(n):
-            if deferred[j]:
+        for chunk in prange(1, nchunks):
+            for j in range((chunk * n) // nchunks, shared_end[chunk]):
                 _sum_from_records(j, neighbour_offsets, reverse_offsets, reverse_entries,
                                   pair_force, pair_in_contact, wall_force, wall_in_contact,
                                   contact_force, contact_torque)
@@ -709,14 +725,14 @@ def _keep_contact(partner, overlap, sp0, sp1, sp2, deepest, used, overflow, part
 def _particle_contacts(
     i, position, velocity, angular_velocity, radius, contact_law, walls, dt, neighbour_offsets,
     neighbours, old_partner, old_spring, old_first, old_count, partner_new, spring_new, write,
-    record, chunk_end,
-    pair_force, pair_in_contact, wall_force, wall_in_contact, deferred, contact_force,
-    contact_torque,
+    record_own, record, chunk_end,
+    pair_force, pair_in_contact, wall_force, wall_in_contact, contact_force, contact_torque,
 ):
     """The contacts of particle i: its pairs (those it owns) and its walls. Adds each share to
     the force and torque of i (which already hold what its lower-index partners gave) and the
-    pair's opposite share to the partner, or, for a partner at or beyond chunk_end, marks it
-    deferred; with ``record`` every share also goes into pair_force/wall_force. Writes the
+    pair's opposite share to the partner, or, for a partner at or beyond chunk_end, only
+    records it (with ``record``, more than one chunk); with ``record_own`` the shares of all
+    pairs of i and of its walls are recorded in pair_force/wall_force. Writes the
     contacts of i to partner_new/spring_new from slot ``write`` on, their springs continued
     from old_partner/old_spring slots old_first .. old_first + old_count - 1 (its contacts of
     the last call); returns (deepest overlap, contacts without a slot, slots used, pairs in
@@ -757,8 +773,9 @@ def _particle_contacts(
         dy = position[j_u, 1] - xi1
         dz = position[j_u, 2] - xi2
         dist_sq = dx * dx + dy * dy + dz * dz
+        recorded = record_own or (record and j >= chunk_end)
         if dist_sq >= contact_distance_sq:
-            if record:
+            if recorded:
                 pair_in_contact[s_u] = 0
             continue
         dist = math.sqrt(dist_sq)
@@ -793,9 +810,7 @@ def _particle_contacts(
             contact_torque[j_u, 0] += b0
             contact_torque[j_u, 1] += b1
             contact_torque[j_u, 2] += b2
-        else:
-            deferred[j_u] = 1
-        if record:
+        if recorded:
             pair_in_contact[s_u] = 1
             pair_force[s_u, 0] = a0
             pair_force[s_u, 1] = a1
@@ -808,7 +823,7 @@ def _particle_contacts(
                                                 overflow, partner_new, spring_new, write)
     # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
     for wall in range(3):
-        if record:
+        if record_own:
             wall_in_contact[i, wall] = 0
         if wall == 0:
             ex = xi0 - axis_x
@@ -858,7 +873,7 @@ def _particle_contacts(
         tx += b0
         ty += b1
         tz += b2
-        if record:
+        if record_own:
             wall_in_contact[i, wall] = 1
             wall_force[i, wall, 0] = a0
             wall_force[i, wall, 1] = a1

@@ -208,7 +208,7 @@ class ParticleState:
     """
 
     # arrays that carry nothing from one call to the next (checkpoints leave them out)
-    SCRATCH = ("pair_force", "pair_in_contact", "wall_force", "wall_in_contact", "deferred",
+    SCRATCH = ("pair_force", "pair_in_contact", "wall_force", "wall_in_contact",
                "partner_next", "spring_next")
 
     def __init__(self, position, velocity=None, angular_velocity=None):
@@ -240,7 +240,6 @@ class ParticleState:
         self.pair_in_contact = np.zeros(0, dtype=np.uint8)
         self.wall_force = np.zeros((0, 3, 6))
         self.wall_in_contact = np.zeros((0, 3), dtype=np.uint8)
-        self.deferred = np.zeros(0, dtype=np.uint8)
         self.neighbour_reference = position.copy()
         self.neighbour_cutoff = -1.0  # no list yet
         self.neighbour_builds = 0
@@ -434,7 +433,7 @@ def _evaluate_contacts(state, params, walls, dt, chunk_diagnostics):
         state.reverse_entries, state.history_start, state.contact_history_count,
         state.contact_partner, state.contact_spring, state.partner_next, state.spring_next,
         state.pair_force, state.pair_in_contact, state.wall_force, state.wall_in_contact,
-        state.deferred, state.contact_force, state.contact_torque, chunk_diagnostics,
+        state.contact_force, state.contact_torque, chunk_diagnostics,
     )
     state.contact_partner, state.partner_next = state.partner_next, state.contact_partner
     state.contact_spring, state.spring_next = state.spring_next, state.contact_spring
@@ -450,7 +449,6 @@ def _size_record_scratch(state):
     if state.wall_force.shape[0] != state.n:
         state.wall_force = np.empty((state.n, 3, 6))
         state.wall_in_contact = np.empty((state.n, 3), dtype=np.uint8)
-        state.deferred = np.empty(state.n, dtype=np.uint8)
 
 
 def _force_array(name, value, n):
