@@ -334,32 +334,46 @@ class ContactDiagnostics(NamedTuple):
 
 @njit(parallel=True, cache=True)
 def half_kick_and_drift(position, velocity, external_force, contact_force, inverse_mass, dt,
-                        velocity_start):
+                        velocity_start, reference):
     """v += dt/2 (F_ext + F_c)/m; x += dt v. The first pass of a fluid step: velocity_start
     receives v before the kick (``half_kick_and_spin`` turns it into the step's dv), which
-    saves a copy and a subtraction over the beads."""
+    saves a copy and a subtraction over the beads. Returns the largest squared distance of
+    the new positions from ``reference`` (the Verlet list's test, without a pass of its own)."""
+    moved_sq = 0.0
     for i in prange(position.shape[0]):
+        d_sq = 0.0
         for d in range(3):
             velocity_start[i, d] = velocity[i, d]
             v = velocity[i, d] + 0.5 * dt * inverse_mass * (external_force[i, d] + contact_force[i, d])
             velocity[i, d] = v
-            position[i, d] += dt * v
+            x = position[i, d] + dt * v
+            position[i, d] = x
+            d_sq += (x - reference[i, d]) ** 2
+        moved_sq = max(moved_sq, d_sq)
+    return moved_sq
 
 
 @njit(parallel=True, cache=True)
 def kick_spin_and_drift(
     position, velocity, angular_velocity, external_force, contact_force, external_torque, contact_torque,
-    inverse_mass, inverse_inertia, dt,
+    inverse_mass, inverse_inertia, dt, reference,
 ):
     """The second half-kick of one sub-step fused with the first half-kick and drift of the next
     (the force does not change in between): v += dt (F_ext + F_c)/m; omega += dt (T_ext + T_c)/I;
-    x += dt v. One pass over the arrays instead of two."""
+    x += dt v. One pass over the arrays instead of two. Returns the largest squared distance of
+    the new positions from ``reference``, as ``half_kick_and_drift``."""
+    moved_sq = 0.0
     for i in prange(velocity.shape[0]):
+        d_sq = 0.0
         for d in range(3):
             v = velocity[i, d] + dt * inverse_mass * (external_force[i, d] + contact_force[i, d])
             velocity[i, d] = v
-            position[i, d] += dt * v
+            x = position[i, d] + dt * v
+            position[i, d] = x
+            d_sq += (x - reference[i, d]) ** 2
             angular_velocity[i, d] += dt * inverse_inertia * (external_torque[i, d] + contact_torque[i, d])
+        moved_sq = max(moved_sq, d_sq)
+    return moved_sq
 
 
 @njit(parallel=True, cache=True)
@@ -378,12 +392,15 @@ def half_kick_and_spin(
             angular_velocity[i, d] += dt * inverse_inertia * (external_torque[i, d] + contact_torque[i, d])
 
 
-def _update_neighbour_list(state, params):
+def _update_neighbour_list(state, params, moved_sq=None):
     """Rebuild the Verlet list when some particle has moved skin/2 since the last build (then a
-    pair now in contact was closer than 2 r + skin at the build, so it is in the list)."""
+    pair now in contact was closer than 2 r + skin at the build, so it is in the list).
+    moved_sq: the largest squared displacement from ``neighbour_reference``, if the caller's
+    drift pass has measured it."""
     cutoff = 2.0 * params.radius + params.neighbour_skin
     if state.neighbour_cutoff == cutoff and state.n:
-        moved_sq = collisions.max_displacement_sq(state.position, state.neighbour_reference)
+        if moved_sq is None:
+            moved_sq = collisions.max_displacement_sq(state.position, state.neighbour_reference)
         if moved_sq < (0.5 * params.neighbour_skin) ** 2:
             return
     state.neighbour_offsets, state.neighbours = collisions.build_neighbour_list(state.position, cutoff)
@@ -415,10 +432,11 @@ def _size_history(state):
         state.spring_next = np.zeros((size, 3))
 
 
-def _evaluate_contacts(state, params, walls, dt, chunk_diagnostics):
+def _evaluate_contacts(state, params, walls, dt, chunk_diagnostics, moved_sq=None):
     """Contact forces at the current positions (springs advanced by dt); fills
-    chunk_diagnostics, (threads, 3): deepest overlap, slot overflows, contacts per chunk."""
-    _update_neighbour_list(state, params)
+    chunk_diagnostics, (threads, 3): deepest overlap, slot overflows, contacts per chunk.
+    moved_sq: see ``_update_neighbour_list``."""
+    _update_neighbour_list(state, params, moved_sq)
     _size_history(state)
     if chunk_diagnostics.shape[0] > 1:
         _size_record_scratch(state)
@@ -488,14 +506,15 @@ def advance_particles(state, params, walls, external_force, external_torque=None
     deepest = 0.0
     overflow = 0
     # previous_acceleration holds v_start until the last pass makes it (v_end - v_start)/1
-    half_kick_and_drift(state.position, state.velocity, f_ext, state.contact_force, inverse_mass,
-                        dt, state.previous_acceleration)
+    moved_sq = half_kick_and_drift(state.position, state.velocity, f_ext, state.contact_force,
+                                   inverse_mass, dt, state.previous_acceleration,
+                                   state.neighbour_reference)
     for sub in range(n_sub):
-        _evaluate_contacts(state, params, walls, dt, chunk_diagnostics)
+        _evaluate_contacts(state, params, walls, dt, chunk_diagnostics, moved_sq)
         if sub < n_sub - 1:
-            kick_spin_and_drift(
+            moved_sq = kick_spin_and_drift(
                 state.position, state.velocity, state.angular_velocity, f_ext, state.contact_force, t_ext,
-                state.contact_torque, inverse_mass, inverse_inertia, dt,
+                state.contact_torque, inverse_mass, inverse_inertia, dt, state.neighbour_reference,
             )
         else:
             half_kick_and_spin(
