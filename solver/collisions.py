@@ -19,9 +19,9 @@ port can follow it one thread per particle:
   fixed order (the pairs it is the partner of, by increasing owner; its own pairs; its
   walls). A partner in another thread's chunk is not written: the shares are recorded, and
   a second pass re-sums the beads that can have such a partner (the first few of each chunk)
-  from the records (through the list's transpose) in the same order. No atomics, no write races, and the
-  result is bitwise independent of the thread count; a ``numba.cuda`` port would need atomics
-  or the recorded form for every bead. The first design evaluated every pair twice, once from
+  from the records (through the list's transpose) in the same order. No atomics, no write
+  races, and the result is bitwise independent of the thread count; a ``numba.cuda`` port
+  would need atomics or the recorded form for every bead. The first design evaluated every pair twice, once from
   each side (gather-only); on the 8 cm/s paper bed (1 contact per bead, 6.4 list entries) the
   contact kernel took 6.0 ms a call that way (docs/performance.md).
 * Tangential history, compact: bead i's contacts (the pairs it owns and its walls) are

@@ -1,5 +1,7 @@
-"""The DEM step gives bitwise the same result with 1 and 2 threads: every bead gathers its own
-contact forces in a fixed order, so there are no races and no order-dependent sums."""
+"""The DEM step gives bitwise the same result with 1 and 2 threads, and the contact kernel with
+any number of chunks: every bead's contact force is summed in one fixed order (a partner in
+another thread's chunk is recorded and re-summed), so there are no races and no
+order-dependent sums."""
 
 import numba
 import numpy as np
