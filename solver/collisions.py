@@ -822,13 +822,20 @@ def _particle_contacts(
         deepest, used, overflow = _keep_contact(j, overlap, sp0, sp1, sp2, deepest, used,
                                                 overflow, partner_new, spring_new, write)
     # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
-    for wall in range(3):
+    ex = xi0 - axis_x
+    ey = xi1 - axis_y
+    rho_sq = ex * ex + ey * ey
+    # most beads touch no wall: one test for all three (the loop's own tests, below) skips the
+    # loop, 0.87-0.95 of the DEM phase in the campaign's beds (docs/performance.md)
+    away_from_walls = (rho_sq < clear_of_cylinder_sq and radius - (xi2 - z_floor) <= 0.0
+                       and radius - (z_ceiling - xi2) <= 0.0)
+    if away_from_walls and record_own:
+        for wall in range(3):
+            wall_in_contact[i, wall] = 0
+    for wall in range(0 if away_from_walls else 3):
         if record_own:
             wall_in_contact[i, wall] = 0
         if wall == 0:
-            ex = xi0 - axis_x
-            ey = xi1 - axis_y
-            rho_sq = ex * ex + ey * ey
             # most beads are well inside: skip the root (the margin keeps the decision below
             # the one an exact comparison of rho with wall_radius - radius would take)
             if rho_sq < clear_of_cylinder_sq:
