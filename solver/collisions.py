@@ -21,9 +21,9 @@ port can follow it one thread per particle:
   a second pass re-sums the beads that can have such a partner (the first few of each chunk)
   from the records (through the list's transpose) in the same order. No atomics, no write
   races, and the result is bitwise independent of the thread count; a ``numba.cuda`` port
-  would need atomics or the recorded form for every bead. The first design evaluated every pair twice, once from
-  each side (gather-only); on the 8 cm/s paper bed (1 contact per bead, 6.4 list entries) the
-  contact kernel took 6.0 ms a call that way (docs/performance.md).
+  would need atomics or the recorded form for every bead. The first design evaluated every
+  pair twice, once from each side (gather-only); on the 8 cm/s paper bed (1 contact per bead,
+  6.4 list entries) the contact kernel took 6.0 ms a call that way (docs/performance.md).
 * Tangential history, compact: bead i's contacts (the pairs it owns and its walls) are
   count[i] consecutive slots from history_start[i] of one partner-id array (walls have
   negative ids) and one spring array. Each call reads them and writes the contacts that exist
@@ -825,16 +825,16 @@ def _particle_contacts(
     ex = xi0 - axis_x
     ey = xi1 - axis_y
     rho_sq = ex * ex + ey * ey
-    # most beads touch no wall: one test for all three (the loop's own tests, below) skips the
-    # loop, 0.87-0.95 of the DEM phase in the campaign's beds (docs/performance.md)
-    away_from_walls = (rho_sq < clear_of_cylinder_sq and radius - (xi2 - z_floor) <= 0.0
-                       and radius - (z_ceiling - xi2) <= 0.0)
-    if away_from_walls and record_own:
+    floor_overlap = radius - (xi2 - z_floor)
+    ceiling_overlap = radius - (z_ceiling - xi2)
+    if record_own:
         for wall in range(3):
             wall_in_contact[i, wall] = 0
+    # most beads touch no wall: the loop's three skip tests taken together skip the loop,
+    # 0.87-0.95 of the DEM phase in the campaign's beds (docs/performance.md)
+    away_from_walls = (rho_sq < clear_of_cylinder_sq and floor_overlap <= 0.0
+                       and ceiling_overlap <= 0.0)
     for wall in range(0 if away_from_walls else 3):
-        if record_own:
-            wall_in_contact[i, wall] = 0
         if wall == 0:
             # most beads are well inside: skip the root (the margin keeps the decision below
             # the one an exact comparison of rho with wall_radius - radius would take)
@@ -849,7 +849,7 @@ def _particle_contacts(
             nz_ = 0.0
             code = WALL_CYLINDER
         elif wall == 1:
-            overlap = radius - (xi2 - z_floor)
+            overlap = floor_overlap
             if overlap <= 0.0:
                 continue
             nx_ = 0.0
@@ -857,7 +857,7 @@ def _particle_contacts(
             nz_ = -1.0
             code = WALL_FLOOR
         else:
-            overlap = radius - (z_ceiling - xi2)
+            overlap = ceiling_overlap
             if overlap <= 0.0:
                 continue
             nx_ = 0.0
