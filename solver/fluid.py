@@ -248,6 +248,10 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                                          columns[ci + 1, 1], line)
             for k0 in range(0, nz, BLOCK):
                 n = min(BLOCK, nz - k0)
+                # the open-end closures replace the unknown populations of these end nodes, so
+                # their gather is skipped (the known ones are gathered as everywhere else)
+                inlet_here = has_inlet and k0 == 0 and not solid[i, j, 0]
+                outlet_here = has_outlet and k0 + n == nz and not solid[i, j, nz - 1]
                 # ---- gather: pull streaming with half-way bounce-back (physics.md 7.1)
                 for q in range(nq):
                     row = R_FIN + q + row_offset
@@ -294,19 +298,29 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                         msrc = solid[si, sj, lo + off:hi + off]
                         for kk in range(m):
                             srow[kk] = own[kk] + wall_term if msrc[kk] else src[kk]
-                    # block edges whose source lies beyond the z ends (periodic wrap or closed end;
-                    # open ends are overwritten by the closures below)
-                    if lo > 0:
+                    # block edges whose source lies beyond the z ends (periodic wrap or closed end);
+                    # at an open end these are the unknown populations (c_z > 0 at the inlet,
+                    # c_z < 0 at the outlet) that the closures below write. Gathering them there
+                    # anyway cost 10 % of the paper pipe's step (scalar, two per population).
+                    if lo > 0 and not inlet_here:
                         s[row, 0] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
                                                 c, w, opp, q, i, j, k0, pflags, prm)
-                    if hi < n:
+                    if hi < n and not outlet_here:
                         s[row, n - 1] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
                                                     c, w, opp, q, i, j, k0 + n - 1, pflags, prm)
-                # ---- open ends (physics.md 7.2, 7.3), unknown populations of layers 0 and nz-1
-                if has_inlet and k0 == 0 and not solid[i, j, 0]:
-                    for q in range(nq):
-                        neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
-                                                   c, w, opp, q, i, j, 1, pflags, prm)
+                # ---- open ends (physics.md 7.2, 7.3), unknown populations of layers 0 and nz-1.
+                # The closures read the gathered populations of layers 1 and nz-2 from the
+                # scratch, where the block holds them untouched (the inlet closure writes only
+                # row 0 and runs first); a scalar gather of the 19 again took 20 % of the paper
+                # pipe's step.
+                if inlet_here:
+                    if n > 1:
+                        for q in range(nq):
+                            neighbour[q] = s[R_FIN + q + row_offset, 1]
+                    else:
+                        for q in range(nq):
+                            neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
+                                                       c, w, opp, q, i, j, 1, pflags, prm)
                     drho1, jx1, jy1, jz1 = _node_moments(neighbour, cf, nq)
                     rho1 = rho_ref + drho1
                     for q in range(nq):
@@ -321,10 +335,14 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                                                              cf, w, prm))
                             else:
                                 s[R_FIN + q + row_offset, 0] = neighbour[q]
-                if has_outlet and k0 + n == nz and not solid[i, j, nz - 1]:
-                    for q in range(nq):
-                        neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
-                                                   c, w, opp, q, i, j, nz - 2, pflags, prm)
+                if outlet_here:
+                    if n > 2 or (n == 2 and k0 > 0):
+                        for q in range(nq):
+                            neighbour[q] = s[R_FIN + q + row_offset, n - 2]
+                    else:
+                        for q in range(nq):
+                            neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
+                                                       c, w, opp, q, i, j, nz - 2, pflags, prm)
                     drho2, jx2, jy2, jz2 = _node_moments(neighbour, cf, nq)
                     rho2 = rho_ref + drho2
                     ux2 = jx2 / rho2
