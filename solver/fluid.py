@@ -55,6 +55,13 @@ R_SXX, R_SYY, R_SZZ, R_SXY, R_SXZ, R_SYZ = 44, 45, 46, 47, 48, 49  # finite-diff
 R_RHO, R_UX, R_UY, R_UZ, R_NUT = 50, 51, 52, 53, 54
 R_FLUID = 55  # 1 on fluid nodes of the block, 0 on solids
 NROWS = 56
+# rows the collision's three loops hand values on in, each reused once its input is spent:
+# the total force overwrites the user force, the blended stress the strain; the
+# post-collision rows hold the raw non-equilibrium stress and 1/rho until the third loop
+R_DRHO = R_GAIN
+R_OMEGA = R_UIN
+R_MXX, R_MYY, R_MZZ, R_MXY, R_MXZ, R_MYZ = R_SXX, R_SYY, R_SZZ, R_SXY, R_SXZ, R_SYZ
+R_NXX, R_NYY, R_NZZ, R_NXY, R_NXZ, R_NYZ, R_INV_RHO = range(R_FOUT, R_FOUT + 7)
 
 # Scalar parameters travel in one array of the population dtype, so a float32 run does not
 # promote to float64 through Python-float literals.
@@ -117,6 +124,13 @@ def _equilibrium_deviation(q, drho, ux, uy, uz, c, w, prm):
     usq = ux * ux + uy * uy + uz * uz
     rho = prm[P_RHO0] + drho
     return w[q] * (drho + rho * (cu * prm[P_INV_CS2] + (cu * cu - prm[P_CS2] * usq) * prm[P_INV_2LAM]))
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _forcing_stress(ux, uy, uz, fx, fy, fz, half):
+    """The symmetric (u F + F u)/2 of Guo's forcing term (physics.md 1.3), xx yy zz xy xz yz."""
+    return (ux * fx, uy * fy, uz * fz, half * (ux * fy + uy * fx), half * (ux * fz + uz * fx),
+            half * (uy * fz + uz * fy))
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
@@ -487,7 +501,12 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                         s[R_SZZ, kk] = (cp * (uzc[kp] - uzc[k]) + cm * (uzc[k] - uzc[km])) * gz
                         s[R_SXZ, kk] += half * (cp * (uxc[kp] - uxc[k]) + cm * (uxc[k] - uxc[km])) * gz
                         s[R_SYZ, kk] += half * (cp * (uyc[kp] - uyc[k]) + cm * (uyc[k] - uyc[km])) * gz
-                # ---- collision (physics.md 1.3, 1.4, 2, 7.2): scratch only, vectorizes over kk
+                # ---- collision (physics.md 1.3, 1.4, 2, 7.2): scratch only, vectorizes over kk.
+                # Three loops, handing values on through scratch rows whose inputs are spent: in
+                # one loop of 434 instructions per 4 nodes (AVX2) the core could not overlap an
+                # iteration's chain of divisions and roots with the next iteration; split, the
+                # same arithmetic took 0.8-0.9 of the time (bitwise the same values).
+                # first: moments, force, velocity and the raw non-equilibrium stress
                 for kk in range(n):
                     f0 = s[0, kk]
                     f1 = s[1, kk]
@@ -548,12 +567,38 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     nxy = pxy - rho * ux * uy
                     nxz = pxz - rho * ux * uz
                     nyz = pyz - rho * uy * uz
-                    hxx = ux * fx
-                    hyy = uy * fy
-                    hzz = uz * fz
-                    hxy = half * (ux * fy + uy * fx)
-                    hxz = half * (ux * fz + uz * fx)
-                    hyz = half * (uy * fz + uz * fy)
+                    s[R_FX, kk] = fx
+                    s[R_FY, kk] = fy
+                    s[R_FZ, kk] = fz
+                    s[R_DRHO, kk] = drho
+                    s[R_INV_RHO, kk] = inv_rho
+                    s[R_NXX, kk] = nxx
+                    s[R_NYY, kk] = nyy
+                    s[R_NZZ, kk] = nzz
+                    s[R_NXY, kk] = nxy
+                    s[R_NXZ, kk] = nxz
+                    s[R_NYZ, kk] = nyz
+                    s[R_RHO, kk] = rho
+                    s[R_UX, kk] = ux
+                    s[R_UY, kk] = uy
+                    s[R_UZ, kk] = uz
+                # second: the eddy viscosity (it waits on three roots and divisions in a row)
+                for kk in range(n):
+                    rho = s[R_RHO, kk]
+                    inv_rho = s[R_INV_RHO, kk]
+                    ux = s[R_UX, kk]
+                    uy = s[R_UY, kk]
+                    uz = s[R_UZ, kk]
+                    fx = s[R_FX, kk]
+                    fy = s[R_FY, kk]
+                    fz = s[R_FZ, kk]
+                    nxx = s[R_NXX, kk]
+                    nyy = s[R_NYY, kk]
+                    nzz = s[R_NZZ, kk]
+                    nxy = s[R_NXY, kk]
+                    nxz = s[R_NXZ, kk]
+                    nyz = s[R_NYZ, kk]
+                    hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
                     # Smagorinsky from the forcing-corrected stress (physics.md 2)
                     qxx = nxx + hxx
                     qyy = nyy + hyy
@@ -574,6 +619,33 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     mxy = sigma * nxy + cfd * s[R_SXY, kk] - one_m_sigma * hxy
                     mxz = sigma * nxz + cfd * s[R_SXZ, kk] - one_m_sigma * hxz
                     myz = sigma * nyz + cfd * s[R_SYZ, kk] - one_m_sigma * hyz
+                    s[R_MXX, kk] = mxx
+                    s[R_MYY, kk] = myy
+                    s[R_MZZ, kk] = mzz
+                    s[R_MXY, kk] = mxy
+                    s[R_MXZ, kk] = mxz
+                    s[R_MYZ, kk] = myz
+                    s[R_OMEGA, kk] = om
+                    s[R_NUT, kk] = kappa * (tau - tau0)
+                # third: the post-collision populations
+                for kk in range(n):
+                    drho = s[R_DRHO, kk]
+                    rho = s[R_RHO, kk]
+                    ux = s[R_UX, kk]
+                    uy = s[R_UY, kk]
+                    uz = s[R_UZ, kk]
+                    fx = s[R_FX, kk]
+                    fy = s[R_FY, kk]
+                    fz = s[R_FZ, kk]
+                    om = s[R_OMEGA, kk]
+                    mxx = s[R_MXX, kk]
+                    myy = s[R_MYY, kk]
+                    mzz = s[R_MZZ, kk]
+                    mxy = s[R_MXY, kk]
+                    mxz = s[R_MXZ, kk]
+                    myz = s[R_MYZ, kk]
+                    usq = ux * ux + uy * uy + uz * uz
+                    hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
                     # f* = f^eq + (1 - om) f^neq,reg + S^F + S^m, all of the form
                     # w_q [p0 + c.p1 + c c : p2]; the first-order terms combine to (rho u + F/2)
                     # plus f_phi u, i.e. the momentum gain is exactly F (physics.md 1.3 step 3)
@@ -620,11 +692,6 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     s[R_FOUT + 16, kk] = wd * (eyz + tyz - p1y - p1z)
                     s[R_FOUT + 17, kk] = wd * (eyz - tyz + p1y - p1z)
                     s[R_FOUT + 18, kk] = wd * (eyz - tyz - p1y + p1z)
-                    s[R_RHO, kk] = rho
-                    s[R_UX, kk] = ux
-                    s[R_UY, kk] = uy
-                    s[R_UZ, kk] = uz
-                    s[R_NUT, kk] = kappa * (tau - tau0)
                 # ---- plain BGK (verification only): add (1 - om)(f - f^eq - f^neq,reg), i.e.
                 # the non-equilibrium the regularization discards. A separate scalar pass keeps
                 # this branch out of the vectorized collision loop (it cost 8 % there).
