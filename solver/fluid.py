@@ -133,6 +133,21 @@ def _forcing_stress(ux, uy, uz, fx, fy, fz, half):
             half * (uy * fz + uz * fy))
 
 
+@njit(cache=True, inline="always")
+def _symmetric_tensor_rows(s, first, kk):
+    """xx yy zz xy xz yz of a symmetric tensor held in six consecutive scratch rows."""
+    return (s[first, kk], s[first + 1, kk], s[first + 2, kk], s[first + 3, kk], s[first + 4, kk],
+            s[first + 5, kk])
+
+
+@njit(cache=True, inline="always")
+def _handed_on_state(s, kk):
+    """Density, Guo velocity and total force of scratch node kk, as the collision's first loop
+    left them for the other two."""
+    return (s[R_RHO, kk], s[R_UX, kk], s[R_UY, kk], s[R_UZ, kk], s[R_FX, kk], s[R_FY, kk],
+            s[R_FZ, kk])
+
+
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _node_moments(values, c, nq):
     """(sum f, sum c f): of the stored deviations, the density deviation and the momentum."""
@@ -584,20 +599,9 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     s[R_UZ, kk] = uz
                 # second: the eddy viscosity (it waits on three roots and divisions in a row)
                 for kk in range(n):
-                    rho = s[R_RHO, kk]
+                    rho, ux, uy, uz, fx, fy, fz = _handed_on_state(s, kk)
                     inv_rho = s[R_INV_RHO, kk]
-                    ux = s[R_UX, kk]
-                    uy = s[R_UY, kk]
-                    uz = s[R_UZ, kk]
-                    fx = s[R_FX, kk]
-                    fy = s[R_FY, kk]
-                    fz = s[R_FZ, kk]
-                    nxx = s[R_NXX, kk]
-                    nyy = s[R_NYY, kk]
-                    nzz = s[R_NZZ, kk]
-                    nxy = s[R_NXY, kk]
-                    nxz = s[R_NXZ, kk]
-                    nyz = s[R_NYZ, kk]
+                    nxx, nyy, nzz, nxy, nxz, nyz = _symmetric_tensor_rows(s, R_NXX, kk)
                     hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
                     # Smagorinsky from the forcing-corrected stress (physics.md 2)
                     qxx = nxx + hxx
@@ -630,20 +634,9 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                 # third: the post-collision populations
                 for kk in range(n):
                     drho = s[R_DRHO, kk]
-                    rho = s[R_RHO, kk]
-                    ux = s[R_UX, kk]
-                    uy = s[R_UY, kk]
-                    uz = s[R_UZ, kk]
-                    fx = s[R_FX, kk]
-                    fy = s[R_FY, kk]
-                    fz = s[R_FZ, kk]
+                    rho, ux, uy, uz, fx, fy, fz = _handed_on_state(s, kk)
                     om = s[R_OMEGA, kk]
-                    mxx = s[R_MXX, kk]
-                    myy = s[R_MYY, kk]
-                    mzz = s[R_MZZ, kk]
-                    mxy = s[R_MXY, kk]
-                    mxz = s[R_MXZ, kk]
-                    myz = s[R_MYZ, kk]
+                    mxx, myy, mzz, mxy, mxz, myz = _symmetric_tensor_rows(s, R_MXX, kk)
                     usq = ux * ux + uy * uy + uz * uz
                     hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
                     # f* = f^eq + (1 - om) f^neq,reg + S^F + S^m, all of the form
