@@ -330,7 +330,8 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     # block edges whose source lies beyond the z ends (periodic wrap or closed end);
                     # at an open end these are the unknown populations (c_z > 0 at the inlet,
                     # c_z < 0 at the outlet) that the closures below write. Gathering them there
-                    # anyway cost 10 % of the paper pipe's step (scalar, two per population).
+                    # anyway cost 10 % of the paper pipe's step (scalar, one call per column for
+                    # each population with c_z != 0).
                     if lo > 0 and not inlet_here:
                         s[row, 0] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
                                                 c, w, opp, q, i, j, k0, pflags, prm)
@@ -339,17 +340,14 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                                                     c, w, opp, q, i, j, k0 + n - 1, pflags, prm)
                 # ---- open ends (physics.md 7.2, 7.3), unknown populations of layers 0 and nz-1.
                 # The closures read the gathered populations of layers 1 and nz-2 from the
-                # scratch, where the block holds them untouched (the inlet closure writes only
-                # row 0 and runs first); a scalar gather of the 19 again took 20 % of the paper
-                # pipe's step.
+                # scratch, where the block holds them untouched (the closures write only rows 0
+                # and n-1); a scalar gather of the 19 again took 20 % of the paper pipe's step
+                # (float32, warm caches). Open ends need nz >= 4 (FluidSolver), so the first
+                # block holds layer 1, and a last block of n >= 2 nodes holds layer nz-2 apart
+                # from the inlet's row 0.
                 if inlet_here:
-                    if n > 1:
-                        for q in range(nq):
-                            neighbour[q] = s[R_FIN + q + row_offset, 1]
-                    else:
-                        for q in range(nq):
-                            neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
-                                                       c, w, opp, q, i, j, 1, pflags, prm)
+                    for q in range(nq):
+                        neighbour[q] = s[R_FIN + q + row_offset, 1]
                     drho1, jx1, jy1, jz1 = _node_moments(neighbour, cf, nq)
                     rho1 = rho_ref + drho1
                     for q in range(nq):
@@ -365,10 +363,10 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                             else:
                                 s[R_FIN + q + row_offset, 0] = neighbour[q]
                 if outlet_here:
-                    if n > 2 or (n == 2 and k0 > 0):
+                    if n >= 2:
                         for q in range(nq):
                             neighbour[q] = s[R_FIN + q + row_offset, n - 2]
-                    else:
+                    else:  # a last block of one node (nz = BLOCK m + 1): layer nz-2 is in the one before
                         for q in range(nq):
                             neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
                                                        c, w, opp, q, i, j, nz - 2, pflags, prm)
@@ -520,7 +518,8 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                 # Three loops, handing values on through scratch rows whose inputs are spent: in
                 # one loop of 434 instructions per 4 nodes (AVX2) the core could not overlap an
                 # iteration's chain of divisions and roots with the next iteration; split, the
-                # same arithmetic took 0.8-0.9 of the time (bitwise the same values).
+                # kernel took 0.80 of its time from the caches and 0.92-0.96 on the paper pipe
+                # (bitwise the same values).
                 # first: moments, force, velocity and the raw non-equilibrium stress
                 for kk in range(n):
                     f0 = s[0, kk]
