@@ -115,7 +115,8 @@ def lbmpy_kernel(shape=(28, 28, 128), dtype=np.float64, model="srt"):
             scalar(src=src, dst=expected, **fields)
             vectorized(src=src, dst=got, **fields)
             inner = (slice(1, -1),) * 3
-            # round-off of the ~200 operations on small values: 3e-10 seen in float32
+            # round-off only, relative to the largest value: 4e-16 (float64) and 2.5e-7
+            # (float32) measured on 2026-12-17; a wrong layout is off by the values themselves
             scale = float(np.abs(expected[inner]).max())
             tol = (1e-12 if np.dtype(dtype) == np.float64 else 2e-5) * scale
             if np.allclose(expected[inner], got[inner], rtol=0.0, atol=tol):
@@ -216,13 +217,14 @@ def main(argv=None):
     if numba.config.NUMBA_NUM_THREADS >= 2:
         print("== the same, 2 threads")
         two = coupled.main(["--threads", "2", "--steps", "8" if args.quick else "20"])
-    print("== lbmpy, side by side with ours, 1 thread, in turn over 5 rounds")
+    rounds = 3 if args.quick else 5
+    print(f"== lbmpy, side by side with ours, 1 thread, in turn over {rounds} rounds")
     # float64 is the comparison; float32 is what config/paper.yaml runs. "srt" is the
     # issue's kernel (plain SRT); "les" is lbmpy's kernel for the nearest model it generates
     # (SRT + Smagorinsky + Guo force, velocity, density and eddy viscosity written)
     side = {}
     for dtype in ("float64", "float32"):
-        mlups, ratios = side_by_side(np.dtype(dtype), rounds=3 if args.quick else 5)
+        mlups, ratios = side_by_side(np.dtype(dtype), rounds=rounds)
         side[dtype] = {"mlups": mlups, "ratios": ratios}
         print(f"{dtype}: ours {mlups['ours'][0]:.1f} MLUPS (paper pipe, fluid nodes)")
         for model, label in (("srt", "SRT"), ("les", "SRT + Smagorinsky + Guo force")):
