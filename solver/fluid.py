@@ -693,8 +693,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                         ux = s[R_UX, kk]
                         uy = s[R_UY, kk]
                         uz = s[R_UZ, kk]
-                        tau = tau0 + s[R_NUT, kk] / kappa
-                        a = one - one / tau
+                        a = one - s[R_OMEGA, kk]  # the relaxation rate the second loop left
                         pxx = zero
                         pyy = zero
                         pzz = zero
