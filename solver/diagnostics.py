@@ -82,6 +82,13 @@ def bed_height(position_z, z_floor):
     return 2.0 * float(np.mean(position_z - z_floor))
 
 
+def share_near_ceiling(position_z, z_ceiling, distance):
+    """The share of beads whose centre is within ``distance`` of the particle ceiling: the beads
+    a superficial velocity at or above u_t has carried to the top of the pipe."""
+    z = np.asarray(position_z, dtype=float)
+    return float(np.mean(z > z_ceiling - distance)) if z.size else 0.0
+
+
 def bed_solids_fraction(n_particles, particle_volume, wall_radius, height):
     return n_particles * particle_volume / (np.pi * wall_radius ** 2 * height)
 
