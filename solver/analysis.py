@@ -626,8 +626,9 @@ def summarize_runs(
         if isinstance(item, xr.Dataset):
             ds, name = item, (sources[index] if sources else f"dataset[{index}]")
         else:
-            with xr.open_dataset(item) as opened:
-                ds = opened.load()
+            from .io import open_result  # verified against the checksum stored in it
+
+            ds = open_result(item)
             name = sources[index] if sources else str(item)
         if SUMMARY_DIMENSION not in ds or ds[SUMMARY_DIMENSION].ndim != 0:
             raise ValueError(f"{name}: needs a scalar variable {SUMMARY_DIMENSION!r} (m/s)")

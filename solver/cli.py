@@ -4,8 +4,11 @@
     fluidbed check CONFIG.yaml [--set ...]     # validate and print the lattice parameters
 
 Exit status: 0 success; 2 invalid input (one line on stderr naming the key, the value and the
-limit, before any compute); 3 the run went unstable (the watchdog's message says when and where);
-1 any other failure.
+limit, or the damaged checkpoint and ``--restart``, before any compute); 3 the run went unstable
+(the watchdog's message says when and where); 4 another run is writing the same ``--out`` (its
+process id is named); 5 a checkpoint or the result could not be written (the path and the
+cause are named; the last good checkpoint stays, and rerunning resumes from it); 128 + N
+stopped by signal N (a checkpoint was written); 1 any other failure.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ import sys
 
 EXIT_INVALID = 2
 EXIT_UNSTABLE = 3
+EXIT_LOCKED = 4
+EXIT_WRITE_FAILED = 5
 
 
 class _Parser(argparse.ArgumentParser):
@@ -56,7 +61,8 @@ def _configure_logging(quiet: bool) -> None:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     # imported after parsing so that `--help` and usage errors answer at once
-    from .config import ConfigError, load_config
+    from .config import load_config
+    from .errors import ConfigError, DamagedFileError, OutputLocked, OutputWriteError
 
     try:
         cfg = load_config(args.config, overrides=args.overrides)
@@ -85,9 +91,15 @@ def main(argv=None) -> int:
     except SimulationUnstable as exc:
         print(f"fluidbed: unstable: {exc}", file=sys.stderr)
         return EXIT_UNSTABLE
-    except ConfigError as exc:
+    except (ConfigError, DamagedFileError) as exc:
         print(f"fluidbed: error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    except OutputLocked as exc:
+        print(f"fluidbed: error: {exc}", file=sys.stderr)
+        return EXIT_LOCKED
+    except OutputWriteError as exc:
+        print(f"fluidbed: error: {exc}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
     return 0
 
 

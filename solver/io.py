@@ -1,8 +1,9 @@
 """Result files: xarray/netCDF with SI values, CF-style attributes and provenance.
 
 Every variable carries ``units`` and ``long_name``; lattice-unit arrays are converted here (and
-only here, on the way out). Files are written atomically: a temporary name in the same folder,
-fsync, then rename, so a killed run never leaves a file under the output's name.
+only here, on the way out). Files are written atomically (solver.atomic), so a killed run never
+leaves a file under the output's name, and carry a checksum of their content that
+:func:`open_result` verifies (docs/robustness.md).
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from .atomic import atomic_write
+from .checksum import sha256_of_arrays
+from .errors import DamagedFileError
 
 
 def git_commit(start: Path | None = None) -> str:
@@ -69,11 +73,31 @@ def _attribute_safe(value):
     return json.dumps(value)
 
 
+#: the global attribute holding the content checksum of a result file (solver.checksum)
+CHECKSUM_ATTRIBUTE = "content_sha256"
+
+
+def netcdf_content_sha256(nc) -> str:
+    """SHA-256 of an open netCDF4.Dataset's content as stored: every variable's raw values and
+    attributes, the dimensions and the global attributes, less the checksum attribute itself."""
+    items = [(f"dim/{name}", len(dim)) for name, dim in nc.dimensions.items()]
+    items += [(f"attr/{k}", nc.getncattr(k)) for k in nc.ncattrs() if k != CHECKSUM_ATTRIBUTE]
+    for name, var in nc.variables.items():
+        var.set_auto_maskandscale(False)
+        items.append((f"var/{name}", var[...]))
+        items.append((f"dims/{name}", "/".join(var.dimensions)))
+        items += [(f"var/{name}/{k}", var.getncattr(k)) for k in var.ncattrs()]
+    return sha256_of_arrays(items)
+
+
 def write_dataset_atomic(ds: xr.Dataset, path: str | os.PathLike, complevel: int = 4) -> Path:
-    """Write ``ds`` to ``path`` via a temporary file in the same folder, fsync and rename."""
+    """Write ``ds`` to ``path`` atomically (solver.atomic), with its content checksum.
+
+    Raises OutputWriteError, naming the path and the cause, if it cannot (a full disk): no
+    partial file is left under ``path`` or beside it."""
+    import netCDF4
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     ds = ds.copy()
     ds.attrs = {k: _attribute_safe(v) for k, v in ds.attrs.items()}
     encoding = {}
@@ -81,20 +105,42 @@ def write_dataset_atomic(ds: xr.Dataset, path: str | os.PathLike, complevel: int
         var.attrs = {k: _attribute_safe(v) for k, v in var.attrs.items()}
         if var.dtype.kind in "fiu" and var.ndim > 0:
             encoding[name] = {"zlib": True, "complevel": complevel}
-    try:
+    with atomic_write(path, "result file") as tmp:
+        # on a full disk the HDF5 library keeps the removed temporary file open, so its
+        # space returns only when the process ends: the command line exits (docs/robustness.md)
         ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        dir_fd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+        with netCDF4.Dataset(tmp, "a") as nc:
+            nc.setncattr(CHECKSUM_ATTRIBUTE, netcdf_content_sha256(nc))
     return path
+
+
+def verify_result_file(path: str | os.PathLike) -> None:
+    """Raise DamagedFileError, naming the file and the cause, unless ``path`` is an intact
+    result file: readable, and its content matching the checksum stored in it."""
+    import netCDF4
+
+    path = Path(path)
+    rerun = "delete it and rerun the job that made it"
+    try:
+        with netCDF4.Dataset(path, "r") as nc:
+            stored = nc.getncattr(CHECKSUM_ATTRIBUTE) if CHECKSUM_ATTRIBUTE in nc.ncattrs() else None
+            actual = netcdf_content_sha256(nc)
+    except Exception as exc:  # noqa: BLE001 - whatever the reader trips on, the file is damaged
+        raise DamagedFileError(f"result file {path} cannot be read ({type(exc).__name__}: "
+                               f"{exc}); {rerun}") from None
+    if stored is None:
+        raise DamagedFileError(f"result file {path} has no {CHECKSUM_ATTRIBUTE} attribute (not "
+                               f"written by this fluidbed); {rerun}")
+    if stored != actual:
+        raise DamagedFileError(f"result file {path} does not match its checksum (corrupted); "
+                               f"{rerun}")
+
+
+def open_result(path: str | os.PathLike) -> xr.Dataset:
+    """A result file, verified (:func:`verify_result_file`) and loaded into memory."""
+    verify_result_file(path)
+    with xr.open_dataset(path) as opened:
+        return opened.load()
 
 
 def build_result_dataset(bed, recorder, watchdog, cfg, command_line=None) -> xr.Dataset:
@@ -147,6 +193,8 @@ def build_result_dataset(bed, recorder, watchdog, cfg, command_line=None) -> xr.
            "largest fluid Mach number |u|/c_s")
     attach(ds, "max_overlap_ratio", t1, series["max_overlap_ratio"], "1",
            "largest contact overlap over the particle radius during the last fluid step")
+    attach(ds, "fluid_mass_drift", t1, series["fluid_mass_drift"], "1",
+           "relative change of the fluid mass in the pipe, sum (1 - phi) rho, since the start")
 
     in_window = np.asarray(series["time_step"]) >= p.averaging_start_step
     bed_fraction_series = np.asarray(series["bed_solids_fraction"])[in_window]
@@ -178,6 +226,11 @@ def build_result_dataset(bed, recorder, watchdog, cfg, command_line=None) -> xr.
         "bed_buoyant_weight_per_area": (buoyant_weight * pres, "Pa", "buoyant weight of the "
                                         "beads per fluid cross-section area (expected pressure drop)"),
         "mean_bed_height": (res["mean_bed_height"] * dx, "m", "time-averaged bed height"),
+        "beads_at_pipe_top_fraction": (
+            diagnostics.share_near_ceiling(bed.particles.position[:, 2], bed.walls.z_ceiling,
+                                           2.0 * bed.particle_parameters.radius),
+            "1", "share of the beads within one diameter of the top of the pipe at the end of "
+            "the run (held against it: a velocity at or above u_t carries the bed there)"),
     }
     for name, (value, units, long_name) in scalars.items():
         attach(ds, name, (), value, units, long_name)

@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
 import signal
 import sys
 import time
@@ -29,8 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import boundaries, collisions, coupling, diagnostics, forces, packing, particles
+from . import boundaries, checkpoint, collisions, coupling, diagnostics, forces, packing, particles
+from .errors import OutputWriteError
 from .fluid import FluidSolver
+from .runlock import OutputLock
 
 logger = logging.getLogger(__name__)
 
@@ -356,6 +357,8 @@ class Watchdog:
                                                     "contact_slot_overflow": 0,
                                                     "fluid_mass_drift_above_1_percent": 0})
     reference_mass: float = float("nan")
+    # relative change of the fluid mass sum (1 - phi) rho since the first check
+    fluid_mass_drift: float = 0.0
 
     def note_step(self, bed: FluidizedBed):
         last = bed.last
@@ -403,7 +406,8 @@ class Watchdog:
         mass = float(((1.0 - bed.coupling.phi) * rho)[fluid].sum())
         if not self.reference_mass == self.reference_mass:
             self.reference_mass = mass
-        elif abs(mass / self.reference_mass - 1.0) > 0.01:
+        self.fluid_mass_drift = mass / self.reference_mass - 1.0
+        if abs(self.fluid_mass_drift) > 0.01:
             self.warnings["fluid_mass_drift_above_1_percent"] += 1
         x = bed.particles.position
         if not np.isfinite(x).all() or not np.isfinite(bed.particles.velocity).all():
@@ -468,10 +472,10 @@ class Recorder:
         self.averager = diagnostics.TimeAverager(g.solid_mask.shape, self.binning)
         self.eddy_ratio_sum = np.zeros(g.solid_mask.shape[2])
         self.series = {"time_step": [], "bed_height": [], "bed_solids_fraction": [],
-                       "max_mach_number": [], "max_overlap_ratio": []}
+                       "max_mach_number": [], "max_overlap_ratio": [], "fluid_mass_drift": []}
         self.snapshots = {}
 
-    def sample_series(self, bed: FluidizedBed, mach):
+    def sample_series(self, bed: FluidizedBed, mach, fluid_mass_drift):
         h = bed.bed_height()
         s = self.series
         s["time_step"].append(bed.step_index)
@@ -479,6 +483,7 @@ class Recorder:
         s["bed_solids_fraction"].append(bed.bed_solids_fraction(h))
         s["max_mach_number"].append(mach)
         s["max_overlap_ratio"].append(bed.last.max_overlap_ratio)
+        s["fluid_mass_drift"].append(fluid_mass_drift)
         return h
 
     def sample_average(self, bed: FluidizedBed, height):
@@ -511,50 +516,28 @@ class Recorder:
 
 
 # ---------------------------------------------------------------------- checkpoints
-def checkpoint_path(out: Path, checkpoint_dir) -> Path:
-    folder = Path(checkpoint_dir) if checkpoint_dir else out.parent
-    return folder / f"{out.name}.checkpoint.npz"
-
-
-def _save_checkpoint(path: Path, bed: FluidizedBed, recorder: Recorder, watchdog: Watchdog,
-                     config_dict: dict):
-    """Atomic: temporary file in the same folder, fsync, rename (issue 7)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+def checkpoint_arrays(bed: FluidizedBed, recorder: Recorder, watchdog: Watchdog,
+                      config_dict: dict) -> dict:
+    """Everything a resumed run needs, as named arrays (solver.checkpoint writes them)."""
     arrays = {f"bed_{k}": v for k, v in bed.state_arrays().items()}
     arrays.update({f"rec_{k}": v for k, v in recorder.state().items()})
     arrays["config_json"] = np.array(json.dumps(config_dict, sort_keys=True))
     arrays["warnings_json"] = np.array(json.dumps(watchdog.warnings))
     arrays["watchdog_reference_mass"] = np.array(watchdog.reference_mass)
-    with open(tmp, "wb") as fh:
-        np.savez(fh, **arrays)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    return arrays
+
+
+def restore_checkpoint(members: dict, bed: FluidizedBed, recorder: Recorder, watchdog: Watchdog):
+    """Load the arrays of :func:`checkpoint_arrays` back into a freshly built run."""
+    bed.load_state_arrays({k[4:]: v for k, v in members.items() if k.startswith("bed_")})
+    recorder.load_state({k[4:]: v for k, v in members.items() if k.startswith("rec_")})
+    watchdog.warnings.update(json.loads(str(members["warnings_json"])))
+    watchdog.reference_mass = float(members["watchdog_reference_mass"])
+
+
+def _save_checkpoint(path: Path, bed, recorder, watchdog, config_dict):
+    checkpoint.save(path, checkpoint_arrays(bed, recorder, watchdog, config_dict))
     logger.info("checkpoint written at step %d: %s", bed.step_index, path)
-
-
-def _flatten(d, prefix=""):
-    out = {}
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(_flatten(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
-# keys that may change between a run and its resumption: they change how fast it runs, not
-# what it computes (wall-clock and threading choices; the sort interval relabels the beads, so
-# only the summation order, hence round-off, follows it)
-RESUMABLE_KEYS = {"run.checkpoint_interval", "run.threads", "numerics.particle_sort_interval"}
-
-
-def config_differences(saved: dict, current: dict):
-    a, b = _flatten(saved), _flatten(current)
-    return sorted(k for k in set(a) | set(b)
-                  if k not in RESUMABLE_KEYS and a.get(k, "<absent>") != b.get(k, "<absent>"))
 
 
 # ---------------------------------------------------------------------- the runner
@@ -597,17 +580,31 @@ def run(config, out=None, threads=None, checkpoint_dir=None, restart=False, comm
     """Run one configured bed to its end; return the result Dataset (SI) and write it to ``out``.
 
     ``config`` is a path, a dict (SI, any subset of keys) or a :class:`solver.config.Config`.
-    If ``out`` is given, a checkpoint next to it (or in ``checkpoint_dir``) is resumed when its
-    config matches; a different config is refused with the differing keys named unless
-    ``restart`` is true. Raises :class:`SimulationUnstable` when the watchdog stops the run.
+    If ``out`` is given, the run holds its lock (solver.runlock: a second writer is refused),
+    and a checkpoint next to it (or in ``checkpoint_dir``) is resumed when its config matches;
+    a different config or a damaged checkpoint is refused, naming the keys or the cause,
+    unless ``restart`` is true. Raises :class:`SimulationUnstable` when the watchdog stops the
+    run, and OutputWriteError when a checkpoint or the result cannot be written (the last good
+    checkpoint stays, and a rerun resumes from it).
     """
-    import numba
-
-    from . import io as result_io
-    from .config import ConfigError, load_config
+    from .config import load_config
 
     cfg = load_config(config)
     params = cfg.lattice()
+    if out is None:
+        return _run_loaded(cfg, params, None, None, threads, restart, command_line, position)
+    out_path = Path(out)
+    ckpt = checkpoint.checkpoint_path(out_path, checkpoint_dir)
+    with OutputLock(out_path):
+        return _run_loaded(cfg, params, out_path, ckpt, threads, restart, command_line, position)
+
+
+def _run_loaded(cfg, params, out_path, ckpt, threads, restart, command_line, position):
+    import numba
+
+    from . import io as result_io
+    from .config import ConfigError
+
     config_dict = cfg.to_dict()
     n_threads = params.threads if threads is None else threads
     if n_threads:
@@ -619,28 +616,23 @@ def run(config, out=None, threads=None, checkpoint_dir=None, restart=False, comm
                 params.superficial_velocity, params.total_steps,
                 params.total_steps * params.dt, numba.get_num_threads())
 
-    out_path = Path(out) if out is not None else None
-    ckpt = checkpoint_path(out_path, checkpoint_dir) if out_path is not None else None
-    bed = FluidizedBed(params, position=position)
-    recorder = Recorder(bed)
-    watchdog = Watchdog()
+    members = None
     if ckpt is not None and ckpt.exists():
         if restart:
             logger.info("--restart: ignoring the checkpoint %s", ckpt)
         else:
-            with np.load(ckpt) as data:
-                saved = json.loads(str(data["config_json"]))
-                diff = config_differences(saved, config_dict)
-                if diff:
-                    raise ConfigError(
-                        f"checkpoint {ckpt} was made with a different config (differing keys: "
-                        f"{', '.join(diff)}); rerun with --restart to start over")
-                s = dict(data)
-            bed.load_state_arrays({k[4:]: v for k, v in s.items() if k.startswith("bed_")})
-            recorder.load_state({k[4:]: v for k, v in s.items() if k.startswith("rec_")})
-            watchdog.warnings.update(json.loads(str(s["warnings_json"])))
-            watchdog.reference_mass = float(s["watchdog_reference_mass"])
-            logger.info("resumed from %s at step %d", ckpt, bed.step_index)
+            members = checkpoint.load(ckpt)  # verified before any compute
+            diff = checkpoint.config_differences(checkpoint.saved_config(members), config_dict)
+            if diff:
+                raise ConfigError(
+                    f"checkpoint {ckpt} was made with a different config (differing keys: "
+                    f"{', '.join(diff)}); rerun with --restart to start over")
+    bed = FluidizedBed(params, position=position)
+    recorder = Recorder(bed)
+    watchdog = Watchdog()
+    if members is not None:
+        restore_checkpoint(members, bed, recorder, watchdog)
+        logger.info("resumed from %s at step %d", ckpt, bed.step_index)
 
     snapshot_steps = set(params.snapshot_steps)
     progress = Progress(params.total_steps, params.dt, start_step=bed.step_index)
@@ -654,7 +646,7 @@ def run(config, out=None, threads=None, checkpoint_dir=None, restart=False, comm
             if step % watchdog.interval == 0 or sample or step == params.total_steps:
                 mach = watchdog.check(bed)
                 if sample:
-                    h = recorder.sample_series(bed, mach)
+                    h = recorder.sample_series(bed, mach, watchdog.fluid_mass_drift)
                     if step >= params.averaging_start_step:
                         recorder.sample_average(bed, h)
             if step in snapshot_steps:
@@ -671,8 +663,24 @@ def run(config, out=None, threads=None, checkpoint_dir=None, restart=False, comm
 
     ds = result_io.build_result_dataset(bed, recorder, watchdog, cfg, command_line)
     if out_path is not None:
-        result_io.write_dataset_atomic(ds, out_path)
+        try:
+            result_io.write_dataset_atomic(ds, out_path)
+        except OutputWriteError:
+            _keep_finished_state(ckpt, bed, recorder, watchdog, config_dict)
+            raise
         logger.info("result written: %s", out_path)
         if ckpt is not None and ckpt.exists():
             ckpt.unlink()
     return ds
+
+
+def _keep_finished_state(ckpt, bed, recorder, watchdog, config_dict):
+    """The result could not be written: checkpoint the finished state, so that a rerun writes
+    the result without stepping again. If that fails too, the last good checkpoint stays."""
+    if ckpt is None:
+        return
+    try:
+        _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
+    except OutputWriteError as exc:
+        logger.error("the finished state could not be checkpointed either (%s); a rerun "
+                     "resumes from the last good checkpoint", exc)

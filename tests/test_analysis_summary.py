@@ -13,6 +13,7 @@ from solver.analysis import (
     summarize_runs,
     synthetic_run,
 )
+from solver.io import write_dataset_atomic
 
 VELOCITIES = [0.1814, 0.0945, 0.1525, 0.06, 0.12, 0.20, 0.22]
 
@@ -64,7 +65,7 @@ def test_summary_round_trips_through_netcdf_and_fits(tmp_path, runs):
     paths = []
     for i, run in enumerate(runs):
         path = tmp_path / f"run_{i}.nc"
-        run.to_netcdf(path)
+        write_dataset_atomic(run, path)
         paths.append(path)
     s = summarize_runs(paths)
     out = tmp_path / "summary.nc"

@@ -1,0 +1,81 @@
+"""One writer per result: an advisory lock file beside ``--out``, held for the whole run.
+
+The lock is ``flock`` on ``.<out>.lock`` in the output's folder, so the kernel releases it on
+any exit, SIGKILL and a machine crash included; the file holds the holder's process id and host
+for the refusal message. A lock file whose lock nobody holds is stale (its writer died) and is
+taken over. ``flock`` is local to one machine: on a cluster's shared file system two jobs on two
+nodes are kept apart by Snakemake's own lock, not this one (docs/robustness.md).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import logging
+import os
+import socket
+from pathlib import Path
+
+from .errors import OutputLocked
+
+logger = logging.getLogger(__name__)
+
+
+def lock_path(out: Path) -> Path:
+    """The lock file of a result path."""
+    return out.with_name(f".{out.name}.lock")
+
+
+class OutputLock:
+    """Context manager: hold the lock of ``out`` or raise :class:`OutputLocked` at once."""
+
+    def __init__(self, out: str | os.PathLike):
+        self.out = Path(out)
+        self.path = lock_path(self.out)
+        self._fd = None
+
+    def __enter__(self):
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = _read_holder(fd)
+                os.close(fd)
+                raise OutputLocked(
+                    f"--out {self.out} is being written by another fluidbed run ({holder}, lock "
+                    f"file {self.path}); wait for it to end or stop it") from None
+            # the holder we waited on may have removed the file before we locked it: lock the
+            # file that is at the path now
+            try:
+                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        previous = _read_holder(fd)
+        if previous != "no process":
+            logger.warning("took over the stale lock %s of %s, which no longer holds it",
+                           self.path, previous)
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()} {socket.gethostname()}\n".encode())
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc):
+        with contextlib.suppress(FileNotFoundError):
+            self.path.unlink()  # while still holding it: a waiting writer re-checks the inode
+        os.close(self._fd)
+        self._fd = None
+        return False
+
+
+def _read_holder(fd: int) -> str:
+    os.lseek(fd, 0, os.SEEK_SET)
+    text = os.read(fd, 256).decode(errors="replace").split()
+    if not text:
+        return "no process"
+    host = f" on {text[1]}" if len(text) > 1 else ""
+    return f"process {text[0]}{host}"
