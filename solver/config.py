@@ -28,6 +28,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import yaml
 
+from .errors import ConfigError  # owned by the leaf module; re-exported here
+
 __all__ = [
     "ConfigError",
     "Config",
@@ -50,10 +52,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-
-class ConfigError(ValueError):
-    """An invalid configuration. The message is one line: ``key = value: limit``."""
 
 
 # --------------------------------------------------------------------------------------
@@ -678,6 +676,26 @@ def _check_schedule(cfg: Config) -> None:
         )
 
 
+def _check_fluidizable(cfg: Config) -> None:
+    """A bottom-fed bed needs beads that sink: denser than the fluid, under gravity."""
+    if cfg.particles.count == 0:
+        return
+    if cfg.particles.density <= cfg.fluid.density:
+        raise _error(
+            "particles.density",
+            cfg.particles.density,
+            f"must be > fluid.density = {_fmt(cfg.fluid.density)}: beads no denser than the "
+            "fluid do not sink, so no bottom-fed fluidized bed forms",
+        )
+    if cfg.gravity == 0:
+        raise _error(
+            "gravity",
+            cfg.gravity,
+            "must be > 0: without gravity nothing holds the beads against the flow, so no "
+            "fluidized bed forms",
+        )
+
+
 def _build(data: dict[str, Any]) -> Config:
     sections = {}
     for name, cls in _SECTION_CLASSES.items():
@@ -693,6 +711,7 @@ def _validate_dict(data: Any) -> Config:
     _resolve(normalized)
     cfg = _build(normalized)
     _check_schedule(cfg)
+    _check_fluidizable(cfg)
     from . import units  # the cross-key limits need the SI -> lattice conversion
 
     units.check_lattice_limits(cfg)

@@ -22,6 +22,10 @@ CASES = [
     ({"run": {"averaging_start": 20.0}}, "run.averaging_start"),
     ({"numerics": {"dem_substeps": 0}}, "numerics.dem_substeps"),
     ({"surprise": {}}, "surprise"),
+    # beds that cannot be fluidized (issue 24): beads that do not sink, or no gravity
+    ({"particles": {"density": 1000.0}}, "particles.density"),
+    ({"particles": {"density": 900.0}, "fluid": {"density": 1000.0}}, "particles.density"),
+    ({"gravity": 0.0}, "gravity"),
 ]
 
 
@@ -58,3 +62,18 @@ def test_check_prints_the_lattice_parameters_of_the_paper_case(tmp_path):
     table = dict(line.split(None, 1) for line in result.stdout.strip().splitlines())
     assert int(table["fluid_node_count"]) == 540
     assert float(table["wall_radius"]) == pytest.approx(13.11, abs=0.005)
+
+
+@pytest.mark.parametrize("config, key, reason", [
+    ({"particles": {"density": 1000.0}}, "particles.density", "do not sink"),
+    ({"gravity": 0.0}, "gravity", "without gravity"),
+])
+def test_check_refuses_a_bed_that_cannot_be_fluidized_with_the_reason(tmp_path, config, key,
+                                                                      reason):
+    path = tmp_path / "bed.yaml"
+    path.write_text(yaml.safe_dump(config))
+    result = subprocess.run([sys.executable, "-m", "solver", "check", str(path)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2, result.stdout
+    line, = result.stderr.strip().splitlines()
+    assert line.startswith(f"fluidbed: error: {key} = ") and reason in line, line

@@ -74,3 +74,12 @@ def test_standard_error_of_white_noise_matches_sigma_over_sqrt_n():
     # correlated series: the block estimate is larger than the naive one
     y = np.repeat(rng.normal(size=256), 16)
     assert diagnostics.standard_error_of_mean(y) > 2.5 * y.std(ddof=1) / np.sqrt(y.size)
+
+
+def test_share_near_ceiling_counts_the_beads_within_one_diameter_of_the_top():
+    """Where the beads end up when U >= u_t: 3 of 8 beads sit within one diameter (0.5) of a
+    ceiling at z = 10; a bead exactly one diameter below it is not counted."""
+    z = np.array([1.0, 2.0, 3.0, 5.0, 9.5, 9.6, 9.9, 9.75])
+    assert diagnostics.share_near_ceiling(z, 10.0, 0.5) == pytest.approx(3 / 8)
+    assert diagnostics.share_near_ceiling(z[:4], 10.0, 0.5) == 0.0
+    assert diagnostics.share_near_ceiling(np.array([]), 10.0, 0.5) == 0.0

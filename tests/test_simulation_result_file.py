@@ -20,6 +20,7 @@ REQUIRED = {
     "superficial_velocity": (), "bed_mean_solids_fraction": (), "bed_pressure_drop": (),
     "superficial_velocity_measured": (), "bed_mean_solids_fraction_std": (),
     "snapshot_solids_fraction": ("snapshot_time", "x", "z"),
+    "fluid_mass_drift": ("time",), "beads_at_pipe_top_fraction": (),
 }
 
 
