@@ -11,10 +11,13 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -98,9 +101,10 @@ def synthetic_run_dataset(cfg, n=SYNTHETIC_N, u_t=SYNTHETIC_UT) -> xr.Dataset:
 FAKE_SOLVER = """\
 #!{python}
 # Stand-in for `fluidbed run`, written by tests/test_workflow_synthetic.py.
-import argparse, os, sys
+import argparse, os, sys, time
 sys.path.insert(0, {tests!r})
 from solver.config import ConfigError, load_config
+from solver.io import write_dataset_atomic
 from test_workflow_synthetic import synthetic_run_dataset
 
 parser = argparse.ArgumentParser()
@@ -119,13 +123,14 @@ except ConfigError as exc:
     print("fluidbed: error:", exc, file=sys.stderr)
     sys.exit(2)
 os.makedirs(args.checkpoint_dir, exist_ok=True)
+time.sleep(float(os.environ.get("FAKE_FLUIDBED_SLEEP", "0")))
 fail = os.environ.get("FAKE_FLUIDBED_FAIL_AT")
 if fail and abs(cfg.inlet.superficial_velocity - float(fail)) < 1e-9:
     with open(args.out, "w") as handle:   # a partial file under the output's name
         handle.write("partial")
     print("fluidbed: unstable: synthetic blow-up", file=sys.stderr)
     sys.exit(3)
-synthetic_run_dataset(cfg).to_netcdf(args.out)
+write_dataset_atomic(synthetic_run_dataset(cfg), args.out)  # with its checksum
 """
 
 SYNTHETIC_CAMPAIGN = """\
@@ -176,13 +181,21 @@ def snakemake(workdir: Path, *args, env=None, check=True) -> subprocess.Complete
     return result
 
 
+#: a folder name that a shell would run as a second command if the campaign's `fluidbed` value
+#: reached the rule's shell line unquoted (issue 24)
+HOSTILE_FOLDER = "fake dir; touch INJECTED"
+
+
 @pytest.fixture
 def synthetic_workflow(tmp_path):
     workdir = copy_workflow(tmp_path / "campaign")
-    fake = tmp_path / "fake-fluidbed"
+    fake = tmp_path / HOSTILE_FOLDER / "fake-fluidbed"
+    fake.parent.mkdir()
     fake.write_text(FAKE_SOLVER.format(python=sys.executable, tests=str(REPO / "tests")))
     fake.chmod(0o755)
-    (workdir / "synthetic.yaml").write_text(SYNTHETIC_CAMPAIGN.format(fake=fake))
+    # the value as a user writes a path holding a space: shell-quoted (docs/workflow.md)
+    (workdir / "synthetic.yaml").write_text(
+        SYNTHETIC_CAMPAIGN.format(fake=json.dumps(shlex.quote(str(fake)))))
     return workdir
 
 
@@ -207,6 +220,8 @@ def test_synthetic_campaign_runs_end_to_end_and_is_then_up_to_date(synthetic_wor
     for name in FINAL_OUTPUTS:
         assert (workdir / name).stat().st_size > 0, name
 
+    # the solver's path, with its space and `;`, reached the shell as one word
+    assert not list(workdir.rglob("INJECTED")) and not list(workdir.parent.rglob("INJECTED"))
     verdict = json.loads((workdir / "results/richardson_zaki.json").read_text())
     fit = verdict["fit"]
     assert fit["n"] == pytest.approx(SYNTHETIC_N, rel=1e-6)
@@ -240,3 +255,28 @@ def test_failed_simulation_leaves_no_partial_file_and_names_its_log(synthetic_wo
     assert "results/logs/simulate/U9.45.log" in output
     log = (workdir / "results/logs/simulate/U9.45.log").read_text()
     assert "unstable" in log and "exit status 3" in log
+
+
+def test_a_second_snakemake_in_the_same_folder_gets_snakemakes_lock_message(synthetic_workflow):
+    """Two campaigns in one folder: the second is refused by Snakemake's own lock while the
+    first runs, and writes nothing (issue 24)."""
+    workdir = synthetic_workflow
+    pythonpath = os.pathsep.join(p for p in (str(workdir), os.environ.get("PYTHONPATH")) if p)
+    first = subprocess.Popen(
+        SNAKEMAKE + ["-j1", "--configfile", "synthetic.yaml"], cwd=workdir,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        env={**os.environ, "PYTHONPATH": pythonpath, "FAKE_FLUIDBED_SLEEP": "600"})
+    try:
+        started = workdir / "results/checkpoints"  # the stand-in makes it, then sleeps
+        deadline = time.monotonic() + 300
+        while not started.exists() and time.monotonic() < deadline:
+            assert first.poll() is None, "the first campaign ended early"
+            time.sleep(0.1)
+        second = snakemake(workdir, "-j1", "--configfile", "synthetic.yaml", check=False)
+        assert first.poll() is None, "the first campaign ended before the second was tried"
+        assert second.returncode != 0
+        assert "Directory cannot be locked" in second.stdout + second.stderr, second.stderr
+        assert not (workdir / "results/runs/U6.00.nc").exists()
+    finally:
+        os.killpg(first.pid, signal.SIGKILL)
+        first.wait()

@@ -97,8 +97,18 @@ SOLVER_VERSION = _solver_package.__version__
 
 
 def _solver_command():
-    if config["fluidbed"]:
-        return config["fluidbed"]
+    """The solver command as shell text: each word quoted, so a path with spaces or shell
+    characters reaches the shell as one inert word. A string is split as a shell would split
+    it (quote a path that holds spaces); a list gives the words themselves."""
+    given = config["fluidbed"]
+    if given:
+        try:
+            words = shlex.split(given) if isinstance(given, str) else [str(w) for w in given]
+        except ValueError as exc:
+            raise WorkflowError(f"config: fluidbed = {given!r}: not a valid command ({exc})")
+        if not words:
+            raise WorkflowError(f"config: fluidbed = {given!r}: names no command")
+        return shlex.join(words)
     beside = Path(sys.executable).parent / "fluidbed"
     if beside.exists():
         return shlex.quote(str(beside))

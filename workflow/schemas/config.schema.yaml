@@ -72,9 +72,13 @@ properties:
           velocities (cm/s) whose central-plane snapshots are drawn (the paper's Figure 1);
           those not in the sweep are skipped
   fluidbed:
-    type: [string, "null"]
+    type: [string, array, "null"]
+    items:
+      type: string
     default: null
     description: >-
-      command that runs the solver; null: the `fluidbed` installed with the Python that runs
-      Snakemake (falls back to `python -m solver`)
+      command that runs the solver, as shell words (a path holding spaces is quoted, e.g.
+      "'/opt/my tools/fluidbed'") or as a list of words; each word reaches the shell quoted.
+      null: the `fluidbed` installed with the Python that runs Snakemake (falls back to
+      `python -m solver`)
 required: [velocities]
