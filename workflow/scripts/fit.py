@@ -10,17 +10,22 @@ import logging
 import sys
 
 import numpy as np
-import xarray as xr
 
 from solver.analysis import BedProperties, SUMMARY_DIMENSION, fit_summary, rz_comparison
+from solver.atomic import atomic_write
+from solver.errors import DamagedFileError
+from solver.io import open_result
 
 sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821 (snakemake is injected)
 logging.basicConfig(stream=sys.stderr, level=logging.INFO,
                     format="%(asctime)s %(levelname)s %(name)s: %(message)s")
 sm = snakemake  # noqa: F821
 
-with xr.open_dataset(sm.input.summary) as opened:
-    summary = opened.load()
+try:
+    summary = open_result(sm.input.summary)  # checked against its checksum
+except DamagedFileError as exc:
+    logging.error("%s", exc)
+    sys.exit(2)
 excluded = [float(v) / 100.0 for v in sm.params.exclude_velocities]  # cm/s -> m/s
 velocities = summary[SUMMARY_DIMENSION].values
 keep = ~np.isclose(velocities[:, None], np.asarray(excluded)[None, :], rtol=0, atol=5e-5).any(axis=1) \
@@ -43,8 +48,7 @@ verdict["workflow"] = {
     "weighted": sm.params.weighted,
     "excluded_velocities_m_s": [float(v) for v in velocities[~keep]],
 }
-with open(sm.output.verdict, "w", encoding="utf-8") as handle:
-    json.dump(verdict, handle, indent=2)
-    handle.write("\n")
+with atomic_write(sm.output.verdict, "verdict") as tmp:
+    tmp.write_text(json.dumps(verdict, indent=2) + "\n", encoding="utf-8")
 logging.info("n = %.4g +- %.2g, u_t = %.4g m/s (%d points); wrote %s", fit.n, fit.n_stderr,
              fit.u_t, len(fit.indices), sm.output.verdict)
