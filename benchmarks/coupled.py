@@ -20,10 +20,12 @@ import argparse
 import json
 import os
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
 
+from solver.checkpoint import load as load_checkpoint
 from solver.collisions import build_neighbour_list
 from solver.config import load_config
 from solver.simulation import FluidizedBed
@@ -34,8 +36,7 @@ def measure(steps=20, warmup=5, threads=None, config="config/paper.yaml", checkp
     if threads:
         numba.set_num_threads(threads)
     if checkpoint:
-        with np.load(checkpoint) as data:
-            state = dict(data)
+        state = load_checkpoint(Path(checkpoint))  # verified: version and checksum
         cfg = json.loads(str(state["config_json"]))
         if precision:
             cfg.setdefault("numerics", {})["precision"] = precision

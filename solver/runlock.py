@@ -46,6 +46,11 @@ class OutputLock:
                 raise OutputLocked(
                     f"--out {self.out} is being written by another fluidbed run ({holder}, lock "
                     f"file {self.path}); wait for it to end or stop it") from None
+            except OSError as exc:  # a file system without locks (some cluster mounts)
+                os.close(fd)
+                logger.warning("cannot lock %s (%s): running without protection against a "
+                               "second writer of %s", self.path, os.strerror(exc.errno), self.out)
+                return self
             # the holder we waited on may have removed the file before we locked it: lock the
             # file that is at the path now
             try:
@@ -65,6 +70,8 @@ class OutputLock:
         return self
 
     def __exit__(self, *exc):
+        if self._fd is None:  # ran unlocked
+            return False
         with contextlib.suppress(FileNotFoundError):
             self.path.unlink()  # while still holding it: a waiting writer re-checks the inode
         os.close(self._fd)
