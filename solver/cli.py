@@ -41,6 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="numba threads (default: run.threads, 0 = all cores)")
     run.add_argument("--checkpoint-dir", default=None,
                      help="where checkpoints live (default: next to --out)")
+    run.add_argument("--keep-checkpoint", action="store_true",
+                     help="keep the finished state's checkpoint: a rerun after the result was "
+                          "deleted rewrites it without stepping (the workflow uses this)")
     run.add_argument("--restart", action="store_true",
                      help="ignore an existing checkpoint and start over")
     run.add_argument("-q", "--quiet", action="store_true", help="log warnings only")
@@ -82,9 +85,10 @@ def main(argv=None) -> int:
     from .simulation import Interrupted, SimulationUnstable, run
 
     try:
+        command_line = ["fluidbed"] + list(argv if argv is not None else sys.argv[1:])
         run(cfg, out=args.out, threads=args.threads, checkpoint_dir=args.checkpoint_dir,
-            restart=args.restart, command_line=["fluidbed"] + list(argv if argv is not None
-                                                                  else sys.argv[1:]))
+            restart=args.restart, keep_checkpoint=args.keep_checkpoint,
+            command_line=command_line)
     except Interrupted as exc:
         print(f"fluidbed: {exc}", file=sys.stderr)
         return 128 + int(exc.signum)

@@ -575,31 +575,43 @@ class _StopRequests:
         return False
 
 
+@dataclass(frozen=True)
+class RunFiles:
+    """Where a run writes: its result, its checkpoint, and what to do with an existing one."""
+
+    out: Path
+    checkpoint: Path
+    restart: bool = False  # ignore an existing checkpoint
+    keep_checkpoint: bool = False  # keep the finished state's checkpoint beside the result
+
+
 def run(config, out=None, threads=None, checkpoint_dir=None, restart=False, command_line=None,
-        position=None):
+        position=None, keep_checkpoint=False):
     """Run one configured bed to its end; return the result Dataset (SI) and write it to ``out``.
 
     ``config`` is a path, a dict (SI, any subset of keys) or a :class:`solver.config.Config`.
     If ``out`` is given, the run holds its lock (solver.runlock: a second writer is refused),
     and a checkpoint next to it (or in ``checkpoint_dir``) is resumed when its config matches;
     a different config or a damaged checkpoint is refused, naming the keys or the cause,
-    unless ``restart`` is true. Raises :class:`SimulationUnstable` when the watchdog stops the
-    run, and OutputWriteError when a checkpoint or the result cannot be written (the last good
-    checkpoint stays, and a rerun resumes from it).
+    unless ``restart`` is true. The checkpoint is removed once the result is written, unless
+    ``keep_checkpoint``: then it holds the finished state, and a rerun after the result was
+    deleted writes it again without stepping. Raises :class:`SimulationUnstable` when the
+    watchdog stops the run, and OutputWriteError when a checkpoint or the result cannot be
+    written (the last good checkpoint stays, and a rerun resumes from it).
     """
     from .config import load_config
 
     cfg = load_config(config)
     params = cfg.lattice()
     if out is None:
-        return _run_loaded(cfg, params, None, None, threads, restart, command_line, position)
-    out_path = Path(out)
-    ckpt = checkpoint.checkpoint_path(out_path, checkpoint_dir)
-    with OutputLock(out_path):
-        return _run_loaded(cfg, params, out_path, ckpt, threads, restart, command_line, position)
+        return _run_loaded(cfg, params, None, threads, command_line, position)
+    files = RunFiles(Path(out), checkpoint.checkpoint_path(Path(out), checkpoint_dir),
+                     restart=restart, keep_checkpoint=keep_checkpoint)
+    with OutputLock(files.out):
+        return _run_loaded(cfg, params, files, threads, command_line, position)
 
 
-def _run_loaded(cfg, params, out_path, ckpt, threads, restart, command_line, position):
+def _run_loaded(cfg, params, files: RunFiles | None, threads, command_line, position):
     import numba
 
     from . import io as result_io
@@ -616,9 +628,10 @@ def _run_loaded(cfg, params, out_path, ckpt, threads, restart, command_line, pos
                 params.superficial_velocity, params.total_steps,
                 params.total_steps * params.dt, numba.get_num_threads())
 
+    ckpt = files.checkpoint if files is not None else None
     members = None
     if ckpt is not None and ckpt.exists():
-        if restart:
+        if files.restart:
             logger.info("--restart: ignoring the checkpoint %s", ckpt)
         else:
             members = checkpoint.load(ckpt)  # verified before any compute
@@ -633,6 +646,7 @@ def _run_loaded(cfg, params, out_path, ckpt, threads, restart, command_line, pos
     if members is not None:
         restore_checkpoint(members, bed, recorder, watchdog)
         logger.info("resumed from %s at step %d", ckpt, bed.step_index)
+    resumed_finished = members is not None and bed.step_index >= params.total_steps
 
     snapshot_steps = set(params.snapshot_steps)
     progress = Progress(params.total_steps, params.dt, start_step=bed.step_index)
@@ -662,14 +676,20 @@ def _run_loaded(cfg, params, out_path, ckpt, threads, restart, command_line, pos
     progress(bed.step_index, bed, force=True)
 
     ds = result_io.build_result_dataset(bed, recorder, watchdog, cfg, command_line)
-    if out_path is not None:
+    if files is not None:
         try:
-            result_io.write_dataset_atomic(ds, out_path)
+            result_io.write_dataset_atomic(ds, files.out)
         except OutputWriteError:
             _keep_finished_state(ckpt, bed, recorder, watchdog, config_dict)
             raise
-        logger.info("result written: %s", out_path)
-        if ckpt is not None and ckpt.exists():
+        logger.info("result written: %s", files.out)
+        if files.keep_checkpoint:
+            if not resumed_finished:
+                try:
+                    _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
+                except OutputWriteError as exc:  # the result is safe: say so, do not fail
+                    logger.warning("the finished state was not kept (%s)", exc)
+        elif ckpt.exists():
             ckpt.unlink()
     return ds
 
@@ -677,8 +697,6 @@ def _run_loaded(cfg, params, out_path, ckpt, threads, restart, command_line, pos
 def _keep_finished_state(ckpt, bed, recorder, watchdog, config_dict):
     """The result could not be written: checkpoint the finished state, so that a rerun writes
     the result without stepping again. If that fails too, the last good checkpoint stays."""
-    if ckpt is None:
-        return
     try:
         _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
     except OutputWriteError as exc:

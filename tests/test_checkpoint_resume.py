@@ -66,6 +66,30 @@ def test_sigkill_then_rerun_gives_the_uninterrupted_result(tmp_path, uninterrupt
     b.close()
 
 
+def test_a_kept_final_checkpoint_rewrites_a_deleted_result_without_stepping(tmp_path,
+                                                                            uninterrupted):
+    """--keep-checkpoint (the workflow's): Snakemake deletes a finished run file it did not see
+    finish; the rerun rewrites it from the finished state, identical to the first."""
+    config = config_file(tmp_path)
+    out = tmp_path / "bed.nc"
+    checkpoint = tmp_path / "bed.nc.checkpoint.npz"
+    first = subprocess.run(fluidbed("run", str(config), "--out", str(out), "--keep-checkpoint"),
+                           capture_output=True, text=True, timeout=900)
+    assert first.returncode == 0, first.stderr
+    assert checkpoint.exists()
+    out.unlink()
+    again = subprocess.run(fluidbed("run", str(config), "--out", str(out), "--keep-checkpoint"),
+                           capture_output=True, text=True, timeout=900)
+    assert again.returncode == 0, again.stderr
+    total = int(round(0.45 / 150e-6))
+    assert f"at step {total}" in again.stderr and "checkpoint written" not in again.stderr
+    a, b = xr.open_dataset(uninterrupted), xr.open_dataset(out)
+    for name in a.data_vars:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+    a.close()
+    b.close()
+
+
 def test_sigterm_writes_a_checkpoint_and_a_changed_config_is_refused(tmp_path):
     config = config_file(tmp_path)
     out = tmp_path / "bed.nc"

@@ -114,6 +114,7 @@ parser.add_argument("--out", required=True)
 parser.add_argument("--set", dest="overrides", action="append", default=[])
 parser.add_argument("--threads", type=int)
 parser.add_argument("--checkpoint-dir")
+parser.add_argument("--keep-checkpoint", action="store_true")
 args = parser.parse_args()
 print("fake fluidbed", sys.argv[1:], "NUMBA_NUM_THREADS=" + os.environ.get("NUMBA_NUM_THREADS", ""))
 assert os.environ.get("NUMBA_NUM_THREADS") == str(args.threads), "threads not exported"

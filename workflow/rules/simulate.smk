@@ -3,7 +3,10 @@
 # The run file appears only when the run is complete (the solver renames it into place), and
 # Snakemake deletes the output of a failed job, so a failure never leaves a partial
 # results/runs/U*.nc; Snakemake's error message names the job's log. Checkpoints live in
-# results/checkpoints/, which is not a declared output: a killed job resumes on rerun.
+# results/checkpoints/, which is not a declared output: a killed job resumes on rerun. The
+# finished state stays there too (--keep-checkpoint): Snakemake deletes a finished run file it
+# did not see finish (a campaign killed at that moment), and the rerun then rewrites it
+# without stepping again.
 
 
 rule simulate:
@@ -31,7 +34,8 @@ rule simulate:
     shell:
         "export NUMBA_NUM_THREADS={threads}; "
         "{params.fluidbed} run {input.config:q} --out {output.run:q} {params.sets} "
-        "--threads {threads} --checkpoint-dir {params.checkpoint_dir:q} > {log:q} 2>&1 "
+        "--threads {threads} --checkpoint-dir {params.checkpoint_dir:q} --keep-checkpoint "
+        "> {log:q} 2>&1 "
         "|| {{ status=$?; echo \"fluidbed run failed with exit status $status "
         "(2: invalid config, 3: unstable run): see {log}\" | tee -a {log:q} >&2; "
         "exit $status; }}"
