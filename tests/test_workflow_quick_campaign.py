@@ -123,4 +123,11 @@ def test_killed_run_resumes_from_its_checkpoint(tmp_path):
     snakemake(workdir, *args)
     assert (workdir / target).stat().st_size > 0
     assert "resumed from" in log.read_text()
-    assert not checkpoints[0].exists(), "a finished run removes its checkpoint"
+    # the workflow keeps the finished state (--keep-checkpoint): a run file Snakemake deletes
+    # after a kill is rewritten from it without stepping again
+    from solver import checkpoint
+    from solver.io import open_result
+
+    cfg = json.loads(open_result(workdir / target).attrs["config_json"])
+    total = round(cfg["run"]["duration"] / cfg["numerics"]["time_step"])
+    assert int(checkpoint.load(checkpoints[0])["bed_step_index"]) == total
