@@ -65,7 +65,7 @@ class OutputLock:
             logger.warning("took over the stale lock %s of %s, which no longer holds it",
                            self.path, previous)
         os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()} {socket.gethostname()}\n".encode())
+        os.pwrite(fd, f"{os.getpid()} {socket.gethostname()}\n".encode(), 0)  # at offset 0
         self._fd = fd
         return self
 
@@ -81,7 +81,7 @@ class OutputLock:
 
 def _read_holder(fd: int) -> str:
     os.lseek(fd, 0, os.SEEK_SET)
-    text = os.read(fd, 256).decode(errors="replace").split()
+    text = os.read(fd, 256).replace(b"\0", b"").decode(errors="replace").split()
     if not text:
         return "no process"
     host = f" on {text[1]}" if len(text) > 1 else ""

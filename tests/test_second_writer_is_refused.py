@@ -4,6 +4,7 @@ with its holder on any exit, and a lock left by a killed run is taken over."""
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import textwrap
@@ -47,8 +48,8 @@ def test_a_lock_left_by_a_killed_holder_is_taken_over(tmp_path, caplog):
     holder.wait()
     assert lock_path(out).exists()  # the file stays; its lock went with the process
     with caplog.at_level("WARNING", logger="solver.runlock"):
-        with OutputLock(out):
-            pass
+        with OutputLock(out) as lock:  # the taker's id replaces the dead holder's, whole
+            assert lock.path.read_bytes() == f"{os.getpid()} {socket.gethostname()}\n".encode()
     assert f"process {holder.pid}" in caplog.text and "stale" in caplog.text
 
 
