@@ -73,6 +73,9 @@ def analyse_file(path: Path) -> dict:
                                                    / ds.bed_buoyant_weight_per_area),
         "windows": {},
     }
+    if "bed_mean_solids_fraction" in ds:  # the paper's definition, averaged from WINDOWS[0][0]
+        report["bed_mean_solids_fraction"] = float(ds.bed_mean_solids_fraction)
+        report["bed_mean_solids_fraction_std"] = float(ds.bed_mean_solids_fraction_std)
     agree = True
     for name in ("bed_solids_fraction", "bed_height"):
         rows = [window_statistics(t, ds[name].values, a, b, closed=(a, b) == WINDOWS[-1])
