@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import logging
 import os
 import re
 import shutil
 from pathlib import Path
 
 from .errors import OutputWriteError
+
+logger = logging.getLogger(__name__)
 
 
 def temporary_path(path: Path, pid: int | None = None) -> Path:
@@ -51,15 +54,19 @@ def remove_stale_temporaries(path: Path) -> list[Path]:
 
 
 def describe_failure(exc: BaseException, folder: Path) -> str:
-    """The cause of a failed write in words. The netCDF library reports a full disk as a bare
-    'HDF error', so the free space of the folder's file system is checked and named."""
-    cause = (os.strerror(exc.errno) if isinstance(exc, OSError) and exc.errno
-             else f"{type(exc).__name__}: {exc}")
-    if not (isinstance(exc, OSError) and exc.errno == errno.ENOSPC):
-        with contextlib.suppress(OSError):
-            free = shutil.disk_usage(folder).free
-            if free < 1 << 20:
-                cause += f" (no space left on device: {free} bytes free)"
+    """The cause of a failed write in words, and the free space of the folder's file system
+    when it is nearly full: the netCDF library reports a full disk as a bare 'HDF error' or,
+    when it cannot create the file, as 'Permission denied'."""
+    if isinstance(exc, OSError) and exc.errno:
+        cause = os.strerror(exc.errno)
+        if exc.errno == errno.ENOSPC:
+            return cause
+    else:
+        cause = f"{type(exc).__name__}: {exc}"
+    with contextlib.suppress(OSError):
+        free = shutil.disk_usage(folder).free
+        if free < 1 << 20:
+            cause += f" (its file system has {free} bytes free)"
     return cause
 
 
@@ -90,7 +97,6 @@ def atomic_write(path: str | os.PathLike, what: str = "file"):
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-        _fsync_folder(path.parent)
     except (OSError, RuntimeError) as exc:  # netCDF4 raises RuntimeError for HDF write errors
         if isinstance(exc, OutputWriteError):
             raise
@@ -99,3 +105,8 @@ def atomic_write(path: str | os.PathLike, what: str = "file"):
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+    try:  # the new file is in place: a folder that cannot be synced is worth a warning only
+        _fsync_folder(path.parent)
+    except OSError as exc:
+        logger.warning("%s is written, but its folder could not be synced (%s)", path,
+                       os.strerror(exc.errno))

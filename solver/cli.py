@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 
 EXIT_INVALID = 2
@@ -61,11 +62,43 @@ def _configure_logging(quiet: bool) -> None:
                         datefmt="%H:%M:%S", stream=sys.stderr)
 
 
+def user_error_status(exc: BaseException) -> int | None:
+    """The exit status of an error the user is told about in one line; None for a bug."""
+    from .errors import ConfigError, DamagedFileError, OutputLocked, OutputWriteError
+
+    for kinds, status in (((ConfigError, DamagedFileError), EXIT_INVALID),
+                          ((OutputLocked,), EXIT_LOCKED), ((OutputWriteError,), EXIT_WRITE_FAILED)):
+        if isinstance(exc, kinds):
+            return status
+    return None
+
+
+def script_logging(log_path) -> None:
+    """For the workflow's scripts: stderr and logging go to the rule's log, and an error the
+    user is told about ends the script with one line there and the CLI's exit status (a
+    damaged input file 2, a write that failed 5); other errors keep their traceback."""
+    sys.stderr = open(log_path, "w", buffering=1)
+    logging.basicConfig(stream=sys.stderr, level=logging.INFO,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    default_hook = sys.excepthook
+
+    def hook(kind, exc, trace):
+        status = user_error_status(exc)
+        if status is None:
+            default_hook(kind, exc, trace)
+            return
+        logging.getLogger("fluidbed").error("%s", exc)
+        sys.stderr.flush()
+        os._exit(status)  # from inside the hook: the interpreter would exit 1
+
+    sys.excepthook = hook
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     # imported after parsing so that `--help` and usage errors answer at once
     from .config import load_config
-    from .errors import ConfigError, DamagedFileError, OutputLocked, OutputWriteError
+    from .errors import ConfigError
 
     try:
         cfg = load_config(args.config, overrides=args.overrides)
@@ -95,15 +128,12 @@ def main(argv=None) -> int:
     except SimulationUnstable as exc:
         print(f"fluidbed: unstable: {exc}", file=sys.stderr)
         return EXIT_UNSTABLE
-    except (ConfigError, DamagedFileError) as exc:
+    except Exception as exc:  # noqa: BLE001 - the user's errors in one line, bugs as they are
+        status = user_error_status(exc)
+        if status is None:
+            raise
         print(f"fluidbed: error: {exc}", file=sys.stderr)
-        return EXIT_INVALID
-    except OutputLocked as exc:
-        print(f"fluidbed: error: {exc}", file=sys.stderr)
-        return EXIT_LOCKED
-    except OutputWriteError as exc:
-        print(f"fluidbed: error: {exc}", file=sys.stderr)
-        return EXIT_WRITE_FAILED
+        return status
     return 0
 
 

@@ -16,7 +16,7 @@ import os
 import socket
 from pathlib import Path
 
-from .errors import OutputLocked
+from .errors import OutputLocked, OutputWriteError
 
 logger = logging.getLogger(__name__)
 
@@ -35,7 +35,30 @@ class OutputLock:
         self._fd = None
 
     def __enter__(self):
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            fd = self._lock_the_current_file()
+        except OSError as exc:
+            raise OutputWriteError(f"cannot write the lock file {self.path} of --out "
+                                   f"{self.out}: {os.strerror(exc.errno)}") from None
+        if fd is None:
+            return self
+        try:
+            previous = _read_holder(fd)
+            if previous != "no process":
+                logger.warning("took over the stale lock %s of %s, which no longer holds it",
+                               self.path, previous)
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()} {socket.gethostname()}\n".encode(), 0)  # at offset 0
+        except OSError as exc:  # the holder's id is for messages only: keep the lock
+            logger.warning("could not record this process in the lock file %s (%s)", self.path,
+                           os.strerror(exc.errno))
+        self._fd = fd
+        return self
+
+    def _lock_the_current_file(self):
+        """The descriptor of the lock file at the path, flocked; None where the file system
+        has no locks. Raises OutputLocked if a live process holds it."""
         while True:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
             try:
@@ -50,7 +73,7 @@ class OutputLock:
                 os.close(fd)
                 logger.warning("cannot lock %s (%s): running without protection against a "
                                "second writer of %s", self.path, os.strerror(exc.errno), self.out)
-                return self
+                return None
             # the holder we waited on may have removed the file before we locked it: lock the
             # file that is at the path now
             try:
@@ -58,16 +81,8 @@ class OutputLock:
             except FileNotFoundError:
                 same = False
             if same:
-                break
+                return fd
             os.close(fd)
-        previous = _read_holder(fd)
-        if previous != "no process":
-            logger.warning("took over the stale lock %s of %s, which no longer holds it",
-                           self.path, previous)
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()} {socket.gethostname()}\n".encode(), 0)  # at offset 0
-        self._fd = fd
-        return self
 
     def __exit__(self, *exc):
         if self._fd is None:  # ran unlocked

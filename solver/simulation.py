@@ -594,24 +594,29 @@ def run(config, out=None, threads=None, checkpoint_dir=None, restart=False, comm
     and a checkpoint next to it (or in ``checkpoint_dir``) is resumed when its config matches;
     a different config or a damaged checkpoint is refused, naming the keys or the cause,
     unless ``restart`` is true. The checkpoint is removed once the result is written, unless
-    ``keep_checkpoint``: then it holds the finished state, and a rerun after the result was
-    deleted writes it again without stepping. Raises :class:`SimulationUnstable` when the
-    watchdog stops the run, and OutputWriteError when a checkpoint or the result cannot be
-    written (the last good checkpoint stays, and a rerun resumes from it).
+    ``keep_checkpoint``: then it holds the finished state, written before the result, and a
+    rerun after the result was deleted writes it again without stepping. SIGTERM and SIGINT
+    from the start of the call on end it at the next step with a checkpoint
+    (:class:`Interrupted`); once the last step is done, the result is written first. Raises
+    :class:`SimulationUnstable` when the watchdog stops the run, and OutputWriteError when a
+    checkpoint or the result cannot be written (the last good checkpoint stays, and a rerun
+    resumes from it).
     """
     from .config import load_config
 
     cfg = load_config(config)
     params = cfg.lattice()
-    if out is None:
-        return _run_loaded(cfg, params, None, threads, command_line, position)
-    files = RunFiles(Path(out), checkpoint.checkpoint_path(Path(out), checkpoint_dir),
-                     restart=restart, keep_checkpoint=keep_checkpoint)
-    with OutputLock(files.out):
-        return _run_loaded(cfg, params, files, threads, command_line, position)
+    with _StopRequests() as stop:
+        if out is None:
+            return _run_loaded(cfg, params, None, threads, command_line, position, stop)
+        files = RunFiles(Path(out), checkpoint.checkpoint_path(Path(out), checkpoint_dir),
+                         restart=restart, keep_checkpoint=keep_checkpoint)
+        with OutputLock(files.out):
+            return _run_loaded(cfg, params, files, threads, command_line, position, stop)
 
 
-def _run_loaded(cfg, params, files: RunFiles | None, threads, command_line, position):
+def _run_loaded(cfg, params, files: RunFiles | None, threads, command_line, position,
+                stop: _StopRequests):
     import numba
 
     from . import io as result_io
@@ -651,54 +656,54 @@ def _run_loaded(cfg, params, files: RunFiles | None, threads, command_line, posi
     snapshot_steps = set(params.snapshot_steps)
     progress = Progress(params.total_steps, params.dt, start_step=bed.step_index)
     last_checkpoint = time.monotonic()
-    with _StopRequests() as stop:
-        while bed.step_index < params.total_steps and stop.signum is None:
-            bed.step()
-            step = bed.step_index
-            watchdog.note_step(bed)
-            sample = step % params.sample_interval_steps == 0
-            if step % watchdog.interval == 0 or sample or step == params.total_steps:
-                mach = watchdog.check(bed)
-                if sample:
-                    h = recorder.sample_series(bed, mach, watchdog.fluid_mass_drift)
-                    if step >= params.averaging_start_step:
-                        recorder.sample_average(bed, h)
-            if step in snapshot_steps:
-                recorder.snapshot(bed)
-            progress(step, bed)
-            if ckpt is not None and time.monotonic() - last_checkpoint > params.checkpoint_interval:
-                _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
-                last_checkpoint = time.monotonic()
-    if stop.signum is not None:
+    while bed.step_index < params.total_steps and stop.signum is None:
+        bed.step()
+        step = bed.step_index
+        watchdog.note_step(bed)
+        sample = step % params.sample_interval_steps == 0
+        if step % watchdog.interval == 0 or sample or step == params.total_steps:
+            mach = watchdog.check(bed)
+            if sample:
+                h = recorder.sample_series(bed, mach, watchdog.fluid_mass_drift)
+                if step >= params.averaging_start_step:
+                    recorder.sample_average(bed, h)
+        if step in snapshot_steps:
+            recorder.snapshot(bed)
+        progress(step, bed)
+        if ckpt is not None and time.monotonic() - last_checkpoint > params.checkpoint_interval:
+            _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
+            last_checkpoint = time.monotonic()
+    if bed.step_index < params.total_steps:  # a stop request ended the loop
         if ckpt is not None:
             _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
         raise Interrupted(stop.signum, bed.step_index)
     progress(bed.step_index, bed, force=True)
 
-    ds = result_io.build_result_dataset(bed, recorder, watchdog, cfg, command_line)
-    if files is not None:
-        try:
+    kept = resumed_finished
+    if files is not None and files.keep_checkpoint and not kept:
+        kept = _keep_finished_state(ckpt, bed, recorder, watchdog, config_dict)
+    try:
+        ds = result_io.build_result_dataset(bed, recorder, watchdog, cfg, command_line)
+        if files is not None:
             result_io.write_dataset_atomic(ds, files.out)
-        except OutputWriteError:
+    except Exception:
+        if files is not None and not kept:
             _keep_finished_state(ckpt, bed, recorder, watchdog, config_dict)
-            raise
+        raise
+    if files is not None:
         logger.info("result written: %s", files.out)
-        if files.keep_checkpoint:
-            if not resumed_finished:
-                try:
-                    _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
-                except OutputWriteError as exc:  # the result is safe: say so, do not fail
-                    logger.warning("the finished state was not kept (%s)", exc)
-        elif ckpt.exists():
+        if not files.keep_checkpoint and ckpt.exists():
             ckpt.unlink()
     return ds
 
 
-def _keep_finished_state(ckpt, bed, recorder, watchdog, config_dict):
-    """The result could not be written: checkpoint the finished state, so that a rerun writes
-    the result without stepping again. If that fails too, the last good checkpoint stays."""
+def _keep_finished_state(ckpt, bed, recorder, watchdog, config_dict) -> bool:
+    """Checkpoint the finished state, so that a rerun writes the result without stepping
+    again; whether that worked. If it does not, the last good checkpoint stays."""
     try:
         _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
+        return True
     except OutputWriteError as exc:
-        logger.error("the finished state could not be checkpointed either (%s); a rerun "
-                     "resumes from the last good checkpoint", exc)
+        logger.error("the finished state could not be checkpointed (%s); a rerun resumes "
+                     "from the last good checkpoint", exc)
+        return False

@@ -226,3 +226,30 @@ def _fixed_slot_history(arrays):
     arrays["particle_contact_partner"], arrays["particle_contact_spring"] = history_slots(
         start, count, arrays["particle_contact_partner"], arrays["particle_contact_spring"], 16)
     return arrays
+
+
+def test_a_result_write_that_fails_for_any_reason_keeps_the_finished_state(tmp_path,
+                                                                          monkeypatch):
+    """Not only a full disk: whatever breaks the result's writing, the finished state is
+    checkpointed, and the rerun writes the result from it without stepping."""
+    from solver import checkpoint, io, simulation
+
+    cfg = tiny_bed_config()
+    out = tmp_path / "bed.nc"
+
+    def broken(ds, path, complevel=4):
+        raise ValueError("a library refused the dataset")
+
+    monkeypatch.setattr(io, "write_dataset_atomic", broken)
+    with pytest.raises(ValueError, match="refused"):
+        simulation.run(cfg, out=out, threads=1)
+    assert not out.exists()
+    kept = checkpoint.load(checkpoint.checkpoint_path(out))
+    total = int(kept["bed_step_index"])
+    assert total == round(0.06 / 150e-6)
+    monkeypatch.undo()
+    expected = simulation.run(cfg, threads=1)
+    again = simulation.run(cfg, out=out, threads=1)
+    for name in expected.data_vars:
+        np.testing.assert_array_equal(again[name].values, expected[name].values, err_msg=name)
+    assert not checkpoint.checkpoint_path(out).exists()

@@ -137,7 +137,9 @@ def test_a_result_that_does_not_fit_is_kept_as_a_finished_checkpoint(
     failed = fluidbed(config, out, "--checkpoint-dir", str(checkpoints))
     assert failed.returncode == 5, failed.stderr
     line = error_line(failed)
-    assert str(out) in line and "no space left on device" in line.lower(), line
+    # the netCDF library names a full disk 'HDF error' or 'Permission denied': the free space
+    # is named beside it
+    assert str(out) in line and ("No space left on device" in line or "bytes free" in line), line
     assert sorted(p.name for p in disk.iterdir()) == ["filler"], "a partial file was left"
     finished = checkpoint.load(checkpoints / "bed.nc.checkpoint.npz")
     total = int(round(0.06 / 150e-6))

@@ -20,6 +20,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
@@ -184,7 +185,7 @@ def snakemake(workdir: Path, *args, env=None, check=True) -> subprocess.Complete
 
 #: a folder name that a shell would run as a second command if the campaign's `fluidbed` value
 #: reached the rule's shell line unquoted (issue 24)
-HOSTILE_FOLDER = "fake dir; touch INJECTED"
+HOSTILE_FOLDER = "fake dir; touch INJECTED;"
 
 
 @pytest.fixture
@@ -194,9 +195,10 @@ def synthetic_workflow(tmp_path):
     fake.parent.mkdir()
     fake.write_text(FAKE_SOLVER.format(python=sys.executable, tests=str(REPO / "tests")))
     fake.chmod(0o755)
-    # the value as a user writes a path holding a space: shell-quoted (docs/workflow.md)
+    # the command as a list of words, which reach the shell only through the workflow's own
+    # quoting (docs/workflow.md); unquoted, the shell would run `touch INJECTED`
     (workdir / "synthetic.yaml").write_text(
-        SYNTHETIC_CAMPAIGN.format(fake=json.dumps(shlex.quote(str(fake)))))
+        SYNTHETIC_CAMPAIGN.format(fake=json.dumps([str(fake)])))
     return workdir
 
 
@@ -281,3 +283,20 @@ def test_a_second_snakemake_in_the_same_folder_gets_snakemakes_lock_message(synt
     finally:
         os.killpg(first.pid, signal.SIGKILL)
         first.wait()
+
+
+def test_a_damaged_run_file_stops_the_summary_with_one_line_naming_it(synthetic_workflow):
+    """summarize reads each run file through its checksum: a corrupted one stops the rule with
+    exit status 2 and one line in its log naming the file, not a traceback (issue 24)."""
+    workdir = synthetic_workflow
+    run_file = "results/runs/U9.45.nc"
+    snakemake(workdir, run_file, "results/runs/U6.00.nc", "-j2", "--configfile", "synthetic.yaml")
+    with netCDF4.Dataset(workdir / run_file, "a") as nc:  # a value changed behind the checksum
+        nc.variables["bed_mean_solids_fraction"][...] = 0.5
+    result = snakemake(workdir, "results/summary.nc", "-j1", "--configfile", "synthetic.yaml",
+                       check=False)
+    assert result.returncode != 0
+    log = (workdir / "results/logs/summarize.log").read_text()
+    assert "Traceback" not in log, log
+    assert run_file in log.strip().splitlines()[-1] and "checksum" in log, log
+    assert not (workdir / "results/summary.nc").exists()

@@ -34,10 +34,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from solver.io import open_result  # noqa: E402
+
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 #: provenance that differs between two otherwise equal campaigns
 PROVENANCE_ATTRIBUTES = {"date_created", "content_sha256"}
@@ -188,22 +191,21 @@ def _strip_json(value):
 def compare(reference: Path, chaos: Path) -> list[str]:
     """The differences between the two campaigns' summary and verdict, less provenance."""
     problems = []
-    with xr.open_dataset(reference / "results/summary.nc") as a, \
-            xr.open_dataset(chaos / "results/summary.nc") as b:
-        if set(a.variables) != set(b.variables):
-            problems.append(f"summary variables differ: {set(a.variables) ^ set(b.variables)}")
-        for name in sorted(set(a.variables) & set(b.variables) - PROVENANCE_VARIABLES):
-            x, y = a[name].values, b[name].values
-            same = (np.array_equal(x, y, equal_nan=True) if x.dtype.kind == "f"
-                    else np.array_equal(x, y))
-            if not same:
-                problems.append(f"summary variable {name} differs")
-            differing = _differing_attributes(a[name].attrs, b[name].attrs)
-            if differing:
-                problems.append(f"summary variable {name}: attributes {differing} differ")
-        differing = _differing_attributes(a.attrs, b.attrs, ignore=PROVENANCE_ATTRIBUTES)
+    a, b = (open_result(d / "results/summary.nc") for d in (reference, chaos))
+    if set(a.variables) != set(b.variables):
+        problems.append(f"summary variables differ: {set(a.variables) ^ set(b.variables)}")
+    for name in sorted(set(a.variables) & set(b.variables) - PROVENANCE_VARIABLES):
+        x, y = a[name].values, b[name].values
+        same = (np.array_equal(x, y, equal_nan=True) if x.dtype.kind == "f"
+                else np.array_equal(x, y))
+        if not same:
+            problems.append(f"summary variable {name} differs")
+        differing = _differing_attributes(a[name].attrs, b[name].attrs)
         if differing:
-            problems.append(f"summary attributes {differing} differ")
+            problems.append(f"summary variable {name}: attributes {differing} differ")
+    differing = _differing_attributes(a.attrs, b.attrs, ignore=PROVENANCE_ATTRIBUTES)
+    if differing:
+        problems.append(f"summary attributes {differing} differ")
     verdicts = [json.loads((d / "results/richardson_zaki.json").read_text())
                 for d in (reference, chaos)]
     if _strip_json(verdicts[0]) != _strip_json(verdicts[1]):

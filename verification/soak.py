@@ -10,7 +10,7 @@ standard errors, diagnostics.standard_error_of_mean).
 
 `run` starts one single-threaded `fluidbed run` per velocity side by side (config/paper.yaml,
 float32 as configured), logs each to OUT_DIR/U*.log, resumes from checkpoints when rerun, and
-then analyses the result files. The runs take hours on this machine; docs/verification.md
+then analyses the result files. The runs take hours on this machine; docs/robustness.md
 gives the figures and the command that made them.
 """
 
@@ -30,6 +30,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from solver.diagnostics import standard_error_of_mean  # noqa: E402
+from solver.io import CHECKSUM_ATTRIBUTE, open_result  # noqa: E402
 
 #: the two windows whose bed statistics must agree (s); the run is averaged from the first
 WINDOWS = ((10.0, 20.0), (20.0, 30.0))
@@ -54,10 +55,21 @@ def window_statistics(time_s, values, start, end, closed=False):
     return float(v[inside].mean()), standard_error_of_mean(v[inside]), int(inside.sum())
 
 
+def read_result(path: Path) -> xr.Dataset:
+    """A result file, checked against its checksum; one written by a solver that stored no
+    checksum is read with a warning saying so."""
+    with xr.open_dataset(path) as ds:
+        has_checksum = CHECKSUM_ATTRIBUTE in ds.attrs
+        if not has_checksum:
+            print(f"soak: {path} carries no {CHECKSUM_ATTRIBUTE}: read unverified",
+                  file=sys.stderr)
+            return ds.load()
+    return open_result(path)
+
+
 def analyse_file(path: Path) -> dict:
     """Watchdog counts, fluid-mass drift and the two windows' bed statistics of one run."""
-    with xr.open_dataset(path) as ds:
-        ds.load()
+    ds = read_result(path)
     t = ds.time.values
     report = {
         "file": str(path),
@@ -121,10 +133,10 @@ def main(argv=None) -> int:
             files.append(out)
             if out.exists():
                 continue
-            log = open(args.out_dir / f"U{v:.2f}.log", "a")
-            procs.append((out, subprocess.Popen(run_command(v, out, args.duration), stdout=log,
-                                                stderr=subprocess.STDOUT,
-                                                env={**os.environ, "NUMBA_NUM_THREADS": "1"})))
+            with open(args.out_dir / f"U{v:.2f}.log", "a") as log:  # the child keeps its copy
+                procs.append((out, subprocess.Popen(
+                    run_command(v, out, args.duration), stdout=log, stderr=subprocess.STDOUT,
+                    env={**os.environ, "NUMBA_NUM_THREADS": "1"})))
         failed = [(out, p.wait()) for out, p in procs]
         failed = [(out, rc) for out, rc in failed if rc != 0]
         if failed:

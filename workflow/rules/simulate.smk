@@ -37,5 +37,6 @@ rule simulate:
         "--threads {threads} --checkpoint-dir {params.checkpoint_dir:q} --keep-checkpoint "
         "> {log:q} 2>&1 "
         "|| {{ status=$?; echo \"fluidbed run failed with exit status $status "
-        "(2: invalid config, 3: unstable run): see {log}\" | tee -a {log:q} >&2; "
+        "(2: invalid config or damaged checkpoint, 3: unstable run, 4: another writer, "
+        "5: a write failed): see {log}\" | tee -a {log:q} >&2; "
         "exit $status; }}"

@@ -7,25 +7,18 @@ correlations of config/literature.yaml, evaluated for the campaign's bead, fluid
 
 import json
 import logging
-import sys
 
 import numpy as np
 
 from solver.analysis import BedProperties, SUMMARY_DIMENSION, fit_summary, rz_comparison
 from solver.atomic import atomic_write
-from solver.errors import DamagedFileError
+from solver.cli import script_logging
 from solver.io import open_result
 
-sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821 (snakemake is injected)
-logging.basicConfig(stream=sys.stderr, level=logging.INFO,
-                    format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+script_logging(snakemake.log[0])  # noqa: F821 (snakemake is injected); one-line errors
 sm = snakemake  # noqa: F821
 
-try:
-    summary = open_result(sm.input.summary)  # checked against its checksum
-except DamagedFileError as exc:
-    logging.error("%s", exc)
-    sys.exit(2)
+summary = open_result(sm.input.summary)  # checked against its checksum
 excluded = [float(v) / 100.0 for v in sm.params.exclude_velocities]  # cm/s -> m/s
 velocities = summary[SUMMARY_DIMENSION].values
 keep = ~np.isclose(velocities[:, None], np.asarray(excluded)[None, :], rtol=0, atol=5e-5).any(axis=1) \

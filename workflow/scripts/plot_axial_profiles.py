@@ -1,16 +1,13 @@
 """Rule `plot_axial_profiles`: summary -> results/plots/axial_profiles.png/.pdf (solver.plotting)."""
 
 import logging
-import sys
 
-import xarray as xr
-
+from solver.cli import script_logging
+from solver.io import open_result
 from solver.plotting import plot_axial_profiles, save_figure
 
-sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821 (snakemake is injected)
-logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+script_logging(snakemake.log[0])  # noqa: F821 (snakemake is injected); one-line errors
 sm = snakemake  # noqa: F821
 
-with xr.open_dataset(sm.input.summary) as summary:
-    figure = plot_axial_profiles(summary.load())
+figure = plot_axial_profiles(open_result(sm.input.summary))  # checked against its checksum
 logging.info("wrote %s", save_figure(figure, sm.output.png))
