@@ -22,6 +22,8 @@ EXIT_INVALID = 2
 EXIT_UNSTABLE = 3
 EXIT_LOCKED = 4
 EXIT_WRITE_FAILED = 5
+#: the log line of `fluidbed run` and of the workflow's scripts
+LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -57,8 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _configure_logging(quiet: bool) -> None:
-    logging.basicConfig(level=logging.WARNING if quiet else logging.INFO,
-                        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+    logging.basicConfig(level=logging.WARNING if quiet else logging.INFO, format=LOG_FORMAT,
                         datefmt="%H:%M:%S", stream=sys.stderr)
 
 
@@ -78,8 +79,7 @@ def script_logging(log_path) -> None:
     user is told about ends the script with one line there and the CLI's exit status (a
     damaged input file 2, a write that failed 5); other errors keep their traceback."""
     sys.stderr = open(log_path, "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO,
-                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(stream=sys.stderr, level=logging.INFO, format=LOG_FORMAT)
     default_hook = sys.excepthook
 
     def hook(kind, exc, trace):
