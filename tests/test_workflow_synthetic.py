@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import os
 import shlex
-import shutil
 import signal
 import subprocess
 import sys
@@ -26,6 +25,10 @@ import pytest
 import xarray as xr
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "verification"))
+
+from workflow_copy import copy_workflow  # noqa: E402 - shared with verification/
+
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 SYNTHETIC_N = 2.4
 SYNTHETIC_UT = 0.27  # m/s
@@ -148,27 +151,6 @@ set:
   run.sample_interval: 0.015
   run.snapshot_times: [0.6]
 """
-
-
-def copy_workflow(dest: Path) -> Path:
-    """The workflow's own files and a snapshot of the solver package in a fresh folder.
-
-    No results/ and no .snakemake/ state come along. `snakemake()` puts the folder first on
-    PYTHONPATH, so the run imports (and declares as its inputs) the snapshot of solver/: an
-    edit of the checkout during the test neither changes the run nor makes its outputs stale.
-    The numba cache (solver/__pycache__) is copied with the sources' modification times, so
-    compiled kernels are reused.
-    """
-    dest.mkdir(parents=True, exist_ok=True)
-    for name in ("Snakefile", "workflow", "config", "profiles", "solver"):
-        source = REPO / name
-        if name == "solver":
-            shutil.copytree(source, dest / name)
-        elif source.is_dir():
-            shutil.copytree(source, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
-        else:
-            shutil.copy2(source, dest / name)
-    return dest
 
 
 def snakemake(workdir: Path, *args, env=None, check=True) -> subprocess.CompletedProcess:

@@ -40,25 +40,13 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from solver.io import open_result  # noqa: E402
+from workflow_copy import copy_workflow  # noqa: E402 - beside this script
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 #: provenance that differs between two otherwise equal campaigns
 PROVENANCE_ATTRIBUTES = {"date_created", "content_sha256"}
 PROVENANCE_VARIABLES = {"run_date_created"}
 PROVENANCE_JSON = ("provenance", "date_created")
-
-
-def copy_workflow(dest: Path) -> Path:
-    """The workflow and a snapshot of the solver (with its numba cache) in a fresh folder."""
-    dest.mkdir(parents=True)
-    for name in ("Snakefile", "workflow", "config", "profiles", "solver"):
-        source = REPO / name
-        if source.is_dir():
-            ignore = None if name == "solver" else shutil.ignore_patterns("__pycache__")
-            shutil.copytree(source, dest / name, ignore=ignore)
-        else:
-            shutil.copy2(source, dest / name)
-    return dest
 
 
 def campaign_arguments(workdir: Path, configfile: str, velocities, checkpoint_interval):
