@@ -26,7 +26,7 @@ import numba
 import numpy as np
 
 from solver.checkpoint import load as load_checkpoint
-from solver.collisions import build_neighbour_list
+from solver.contacts import build_neighbour_list
 from solver.config import load_config
 from solver.simulation import FluidizedBed
 

@@ -30,7 +30,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numba  # noqa: E402
 import numpy as np
 
-from solver.collisions import paper_pipe_walls  # noqa: E402
+from solver.contacts import paper_pipe_walls  # noqa: E402
 from solver.forces import fluid_particle_forces  # noqa: E402
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 

@@ -8,7 +8,7 @@ phi = 0.3 fill the 26.2-node pipe up to z ~ 22 (their solid volume is 6.0 lattic
 height, physics.md 9).
 
 ``settle_beads`` then lets the beads fall onto the floor under their buoyant weight, with the
-DEM of collisions.py and, by default, the drag of quiescent liquid (forces.py closures with
+DEM of contacts.py and, by default, the drag of quiescent liquid (forces.py closures with
 u = 0), which is how a bed sits before the flow starts; no lattice-Boltzmann fluid is involved.
 """
 
@@ -108,7 +108,7 @@ def _layered_random_sequential_placement(
 
 
 def pack_beads(n, radius, walls, seed=0, solids_fraction=0.3, layer_thickness=None, max_failures=5000):
-    """Place ``n`` non-overlapping beads of ``radius`` inside ``walls`` (collisions.PipeWalls).
+    """Place ``n`` non-overlapping beads of ``radius`` inside ``walls`` (contacts.PipeWalls).
 
     Layers of thickness ``layer_thickness`` (default 2 r) are filled from the floor upward to
     ``solids_fraction`` of the pipe section each, or until ``max_failures`` consecutive trial

@@ -29,13 +29,13 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from . import collisions
+from . import contacts
 from .forces import DRAG_FORM_CODES
 
 logger = logging.getLogger(__name__)
 
 # physics.md 6: a contact must be resolved by at least 10 sub-steps (error). Below 20 single
-# collisions miss the restitution by up to 1 % (tests/test_collisions_head_on_restitution.py:
+# collisions miss the restitution by up to 1 % (tests/test_contacts_head_on_restitution.py:
 # 0.964-0.980 at 13 sub-steps, 0.9683-0.9736 at 26; the mean stays 0.970), hence the warning.
 MIN_STEPS_PER_CONTACT = 10
 WARN_STEPS_PER_CONTACT = 20
@@ -149,11 +149,11 @@ class ParticleParameters:
 
     @property
     def normal_damping_pair(self):
-        return collisions.normal_damping(self.restitution, 0.5 * self.dem_mass, self.normal_stiffness)
+        return contacts.normal_damping(self.restitution, 0.5 * self.dem_mass, self.normal_stiffness)
 
     @property
     def normal_damping_wall(self):
-        return collisions.normal_damping(self.restitution, self.dem_mass, self.normal_stiffness)
+        return contacts.normal_damping(self.restitution, self.dem_mass, self.normal_stiffness)
 
     @property
     def tangential_damping_pair(self):
@@ -167,12 +167,12 @@ class ParticleParameters:
     @property
     def contact_time_pair(self):
         """Particle-particle contact time in fluid steps (11.8 dry, 12.9 virtual; physics.md 6)."""
-        return collisions.contact_time(0.5 * self.dem_mass, self.normal_stiffness, self.normal_damping_pair)
+        return contacts.contact_time(0.5 * self.dem_mass, self.normal_stiffness, self.normal_damping_pair)
 
     @property
     def contact_time_wall(self):
         """Particle-wall contact time in fluid steps (16.7 dry, 18.3 virtual)."""
-        return collisions.contact_time(self.dem_mass, self.normal_stiffness, self.normal_damping_wall)
+        return contacts.contact_time(self.dem_mass, self.normal_stiffness, self.normal_damping_wall)
 
 
 def check_contact_resolution(params, n_sub):
@@ -203,7 +203,7 @@ class ParticleState:
     history_start (N,) int64, contact_history_count (N,) int8, contact_partner (M,) int64 and
     contact_spring (M, 3): the tangential history, compact: bead i's contacts are the
     contact_history_count[i] slots from history_start[i], keyed by partner id (walls:
-    collisions.WALL_*); ``contact_history(i)`` reads them. A pair of beads is kept once, with
+    contacts.WALL_*); ``contact_history(i)`` reads them. A pair of beads is kept once, with
     its lower index, and the spring of that side.
     """
 
@@ -223,14 +223,14 @@ class ParticleState:
         self.contact_force = np.zeros((n, 3))
         self.contact_torque = np.zeros((n, 3))
         self.history_start = np.zeros(n, dtype=np.int64)
-        self.contact_history_count = np.zeros(n, dtype=collisions.HISTORY_COUNT_DTYPE)
+        self.contact_history_count = np.zeros(n, dtype=contacts.HISTORY_COUNT_DTYPE)
         self.contact_partner = np.zeros(0, dtype=np.int64)
         self.contact_spring = np.zeros((0, 3))
         # the kernel writes the new history here; swapped with the two above after each call
         self.partner_next = np.zeros(0, dtype=np.int64)
         self.spring_next = np.zeros((0, 3))
-        # half Verlet neighbour list (collisions.build_neighbour_list) and its transpose
-        # (collisions.reverse_neighbour_list), rebuilt on demand
+        # half Verlet neighbour list (contacts.build_neighbour_list) and its transpose
+        # (contacts.reverse_neighbour_list), rebuilt on demand
         self.neighbour_offsets = np.zeros(n + 1, dtype=np.int64)
         self.neighbours = np.zeros(0, dtype=np.int64)
         self.reverse_offsets = np.zeros(n + 1, dtype=np.int64)
@@ -286,7 +286,7 @@ class ParticleState:
         new_index = np.empty(n, dtype=np.int64)
         new_index[order] = np.arange(n, dtype=np.int64)
         (self.history_start, self.contact_history_count, self.contact_partner,
-         self.contact_spring) = collisions.relabel_history(
+         self.contact_spring) = contacts.relabel_history(
             self.history_start, self.contact_history_count, self.contact_partner,
             self.contact_spring, new_index, self.contact_partner.shape[0])
         self.neighbour_cutoff = -1.0  # the list holds old labels: rebuild it
@@ -298,16 +298,16 @@ class ParticleState:
         exactly negated): the lower index's copy is kept; until the third session of that day
         the history had 16 fixed slots per bead: it is made compact. A no-op on the current
         format."""
-        self.neighbour_offsets, self.neighbours = collisions.upper_half_list(
+        self.neighbour_offsets, self.neighbours = contacts.upper_half_list(
             self.neighbour_offsets, self.neighbours)
         if self.contact_partner.ndim == 2:  # fixed slots per bead
-            collisions.drop_lower_partners(self.contact_partner, self.contact_spring,
+            contacts.drop_lower_partners(self.contact_partner, self.contact_spring,
                                            self.contact_history_count)
             self.history_start, self.contact_partner, self.contact_spring = \
-                collisions.history_from_slots(self.contact_partner, self.contact_spring,
+                contacts.history_from_slots(self.contact_partner, self.contact_spring,
                                               self.contact_history_count,
                                               _history_capacity(self))
-        self.reverse_offsets, self.reverse_entries = collisions.reverse_neighbour_list(
+        self.reverse_offsets, self.reverse_entries = contacts.reverse_neighbour_list(
             self.neighbour_offsets, self.neighbours)
 
     def contact_history(self, i):
@@ -400,11 +400,11 @@ def _update_neighbour_list(state, params, moved_sq=None):
     cutoff = 2.0 * params.radius + params.neighbour_skin
     if state.neighbour_cutoff == cutoff and state.n:
         if moved_sq is None:
-            moved_sq = collisions.max_displacement_sq(state.position, state.neighbour_reference)
+            moved_sq = contacts.max_displacement_sq(state.position, state.neighbour_reference)
         if moved_sq < (0.5 * params.neighbour_skin) ** 2:
             return
-    state.neighbour_offsets, state.neighbours = collisions.build_neighbour_list(state.position, cutoff)
-    state.reverse_offsets, state.reverse_entries = collisions.reverse_neighbour_list(
+    state.neighbour_offsets, state.neighbours = contacts.build_neighbour_list(state.position, cutoff)
+    state.reverse_offsets, state.reverse_entries = contacts.reverse_neighbour_list(
         state.neighbour_offsets, state.neighbours)
     state.neighbour_reference[:] = state.position
     state.neighbour_cutoff = cutoff
@@ -445,7 +445,7 @@ def _evaluate_contacts(state, params, walls, dt, chunk_diagnostics, moved_sq=Non
            params.tangential_damping_wall, params.friction)
     wall_geometry = (float(walls.axis_x), float(walls.axis_y), float(walls.radius),
                      float(walls.z_floor), float(walls.z_ceiling))
-    collisions.contact_forces_kernel(
+    contacts.contact_forces_kernel(
         state.position, state.velocity, state.angular_velocity, params.radius, law,
         wall_geometry, dt, state.neighbour_offsets, state.neighbours, state.reverse_offsets,
         state.reverse_entries, state.history_start, state.contact_history_count,
@@ -483,7 +483,7 @@ def advance_particles(state, params, walls, external_force, external_torque=None
 
     external_force, external_torque: (N, 3) non-contact force and torque, frozen over the step
     (from ``forces.fluid_particle_forces``: particle_force and fluid_torque). ``None`` = zero.
-    walls: ``collisions.PipeWalls``. n_sub: defaults to params.dem_substeps.
+    walls: ``contacts.PipeWalls``. n_sub: defaults to params.dem_substeps.
     Updates state in place (position, velocity, angular_velocity, contact history, contact force,
     previous_acceleration = (v_end - v_start)/1) and returns ``ContactDiagnostics``.
     """

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import boundaries, checkpoint, collisions, coupling, diagnostics, forces, packing, particles
+from . import boundaries, checkpoint, contacts, coupling, diagnostics, forces, packing, particles
 from .errors import OutputWriteError
 from .fluid import FluidSolver
 from .runlock import OutputLock
@@ -81,7 +81,7 @@ class FluidizedBed:
                                  collision=p.collision, smagorinsky_constant=p.smagorinsky_constant,
                                  hybrid_sigma=p.hybrid_sigma, inlet=inlet, outlet=outlet,
                                  density=p.rho_f, dtype=p.dtype)
-        self.walls = collisions.PipeWalls(geometry.axis[0], geometry.axis[1], geometry.wall_radius,
+        self.walls = contacts.PipeWalls(geometry.axis[0], geometry.axis[1], geometry.wall_radius,
                                           geometry.particle_floor, geometry.particle_ceiling)
         switches = dict(p.forces)
         self.particle_parameters = particles.ParticleParameters(
@@ -317,7 +317,7 @@ class FluidizedBed:
                     setattr(st, name, type(current)(value))
         if "particle_contact_history_count" not in s:
             # a checkpoint written before 2026-12-17: its history rows end at the first -1
-            st.contact_history_count = collisions.history_count_from_terminated_rows(st.contact_partner)
+            st.contact_history_count = contacts.history_count_from_terminated_rows(st.contact_partner)
         # earlier formats of the list and history (ParticleState.adopt_loaded_contacts)
         st.adopt_loaded_contacts()
         cp.phi[...] = s["phi"]

@@ -219,7 +219,7 @@ def test_checkpoint_holding_the_populations_themselves_loads():
 def _fixed_slot_history(arrays):
     """State arrays with the contact history in 16 fixed slots per bead, the format of
     checkpoints written before 2026-12-17 (third session), instead of compact."""
-    from solver.collisions import history_slots
+    from solver.contacts import history_slots
 
     start = arrays.pop("particle_history_start")
     count = arrays["particle_contact_history_count"]

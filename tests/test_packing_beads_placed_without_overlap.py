@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from solver.collisions import PipeWalls, paper_pipe_walls
+from solver.contacts import PipeWalls, paper_pipe_walls
 from solver.packing import RANDOM_CLOSE_PACKING, pack_beads, pipe_capacity
 
 R_P = 0.258

@@ -4,7 +4,7 @@ fraction between 0.55 and 0.64 (issue 3), measured in its bulk (away from walls,
 import numpy as np
 from scipy.spatial import cKDTree
 
-from solver.collisions import PipeWalls
+from solver.contacts import PipeWalls
 from solver.packing import pack_beads, settle_beads
 from solver.particles import ParticleParameters
 

@@ -5,7 +5,7 @@ import warnings
 import numpy as np
 import pytest
 
-from solver.collisions import paper_pipe_walls
+from solver.contacts import paper_pipe_walls
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import tiny_bed_config
-from solver.collisions import paper_pipe_walls
+from solver.contacts import paper_pipe_walls
 from solver.config import load_config
 from solver.coupling import cell_order
 from solver.packing import pack_beads

@@ -3,7 +3,7 @@ k_spin = 15 nu rho_f/(rho_p r_p^2) = 8.858e-4 per step (physics.md test 14, 0.5 
 
 import numpy as np
 
-from solver.collisions import paper_pipe_walls
+from solver.contacts import paper_pipe_walls
 from solver.forces import fluid_particle_forces
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 

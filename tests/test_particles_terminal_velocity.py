@@ -5,7 +5,7 @@ fluid_particle_forces -> advance_particles."""
 import numpy as np
 import pytest
 
-from solver.collisions import paper_pipe_walls
+from solver.contacts import paper_pipe_walls
 from solver.forces import fluid_particle_forces
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 

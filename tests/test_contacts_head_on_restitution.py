@@ -4,7 +4,7 @@ e = 0.970 +- 0.001, particle-particle t_c = 11.8 +- 0.2 steps, particle-wall t_c
 import numpy as np
 import pytest
 
-from solver.collisions import PipeWalls
+from solver.contacts import PipeWalls
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 FAR_WALLS = PipeWalls(0.0, 0.0, 1e9, -1e9, 1e9)

@@ -5,7 +5,7 @@ records in the history slots; walls are detected where the geometry says."""
 import numpy as np
 import pytest
 
-from solver.collisions import (WALL_CEILING, WALL_CYLINDER, WALL_FLOOR, PipeWalls,
+from solver.contacts import (WALL_CEILING, WALL_CYLINDER, WALL_FLOOR, PipeWalls,
                                build_neighbour_list, neighbour_pairs, reverse_neighbour_list,
                                upper_half_list)
 from solver.particles import ParticleParameters, ParticleState, advance_particles

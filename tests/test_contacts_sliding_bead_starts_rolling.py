@@ -9,7 +9,7 @@ compared as a time average."""
 
 import numpy as np
 
-from solver.collisions import WALL_FLOOR, PipeWalls
+from solver.contacts import WALL_FLOOR, PipeWalls
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 

@@ -7,7 +7,7 @@ import numba
 import numpy as np
 import pytest
 
-from solver.collisions import paper_pipe_walls
+from solver.contacts import paper_pipe_walls
 from solver.packing import pack_beads
 from solver.particles import ParticleParameters, ParticleState, _evaluate_contacts, advance_particles
 

@@ -10,7 +10,7 @@ production default N_sub = 10 is checked to the 1e-3 level that matters for e (p
 import numpy as np
 import pytest
 
-from solver.collisions import PipeWalls
+from solver.contacts import PipeWalls
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 FAR_WALLS = PipeWalls(0.0, 0.0, 1e9, -1e9, 1e9)

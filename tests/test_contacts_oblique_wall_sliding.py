@@ -7,7 +7,7 @@ rebounds the contact-point slip to -e times its value."""
 
 import numpy as np
 
-from solver.collisions import WALL_FLOOR, PipeWalls
+from solver.contacts import WALL_FLOOR, PipeWalls
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 DRY = ParticleParameters(mass_model="dry", gravity=False)
