@@ -59,6 +59,11 @@ DEFAULT_LITERATURE_PATH = Path(__file__).resolve().parents[1] / "config" / "lite
 #: The dimension runs are concatenated along in the summary.
 SUMMARY_DIMENSION = "superficial_velocity"
 
+# What a campaign with `purpose: smoke test` writes beside its fit (richardson_zaki.json, and
+# the fluidization figure's banner): its beds are too small and too short to be steady.
+SMOKE_TEST_WARNING = ("smoke test of the pipeline, not a measurement: the beds are a few layers "
+                      "deep and not yet steady, so the fitted n and u_t mean nothing")
+
 
 # ======================================================================================
 # Richardson-Zaki fit

@@ -212,6 +212,11 @@ def plot_fluidization(
     ax.set_ylabel(r"Superficial velocity $U$ (cm/s)")
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, alignment="left", title=f"$U = u_t (1-\\varphi)^n$; references at\n{u_ref_label} "
               f"= {_CM * u_ref:.1f} cm/s", title_fontsize=7.5)
+    if comparison is not None and comparison.get("purpose") == "smoke test":
+        fig.suptitle("SMOKE TEST OF THE PIPELINE: NOT A MEASUREMENT", color="tab:red",
+                     fontsize=11, fontweight="bold")
+        ax.text(0.5, 0.5, "smoke test", transform=ax.transAxes, ha="center", va="center",
+                rotation=25, fontsize=40, color="tab:red", alpha=0.25, zorder=0)
     save_figure(fig, path)
     return fig
 

@@ -51,6 +51,19 @@ def test_fluidization_figure_from_the_json_verdict(tmp_path, summary):
     assert len(ax.get_lines()) >= 7
 
 
+def _figure_texts(fig):
+    return [t.get_text() for t in fig.findobj(lambda artist: hasattr(artist, "get_text"))]
+
+
+def test_smoke_test_verdict_is_marked_on_the_figure(summary):
+    verdict = json.loads(json.dumps(rz_comparison(fit_summary(summary))))
+    measured = plotting.plot_fluidization(summary, verdict)
+    assert not any("SMOKE TEST" in text for text in _figure_texts(measured))
+    verdict["purpose"] = "smoke test"
+    smoke = plotting.plot_fluidization(summary, verdict)
+    assert any("NOT A MEASUREMENT" in text for text in _figure_texts(smoke))
+
+
 def test_fluidization_figure_from_points_and_a_fit_object(tmp_path, summary):
     U = summary["superficial_velocity"].values
     phi = summary["bed_mean_solids_fraction"].values

@@ -13,7 +13,7 @@ equal the reference's: every variable bit for bit, and every attribute and JSON 
 provenance (dates, the checksum over them).
 
     python verification/chaos_campaign.py [--kills 10] [--seed 1] [--json FILE]
-        [--configfile config/quick.yaml] [--velocities 6 15.25 22] [--workdir DIR]
+        [--configfile config/smoke.yaml] [--velocities 6 15.25 22] [--workdir DIR]
 
 Exit status 0 when the results agree, 1 when they differ. docs/robustness.md gives the
 figures and the command that made them.
@@ -205,7 +205,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--kills", type=int, default=10)
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--configfile", default="config/quick.yaml")
+    parser.add_argument("--configfile", default="config/smoke.yaml")
     parser.add_argument("--velocities", type=float, nargs="*", default=None,
                         help="cm/s (default: the campaign's)")
     parser.add_argument("--checkpoint-interval", type=float, default=2.0,

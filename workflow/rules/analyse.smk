@@ -29,6 +29,7 @@ rule fit:
     log:
         "results/logs/fit.log",
     params:
+        purpose=config["purpose"],
         weighted=config["fit"]["weighted"],
         exclude_velocities=[velocity_label(v) for v in config["fit"]["exclude_velocities"]],
         # the bead, fluid and pipe of the campaign, for the correlations (all runs share them)

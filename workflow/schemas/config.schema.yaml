@@ -18,6 +18,14 @@ properties:
     minLength: 1
     default: config/literature.yaml
     description: the literature data file (reference exponents, correlations, citations)
+  purpose:
+    type: string
+    enum: [measurement, smoke test]
+    default: measurement
+    description: >-
+      what the campaign's fit means: `measurement` (the beds reach a steady state and the fitted
+      n is a result) or `smoke test` (a check that the pipeline runs; richardson_zaki.json and
+      the fluidization figure say the fitted n is not a measurement)
   velocities:
     type: array
     description: >-

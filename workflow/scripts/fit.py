@@ -10,7 +10,8 @@ import logging
 
 import numpy as np
 
-from solver.analysis import BedProperties, SUMMARY_DIMENSION, fit_summary, rz_comparison
+from solver.analysis import (BedProperties, SMOKE_TEST_WARNING, SUMMARY_DIMENSION, fit_summary,
+                             rz_comparison)
 from solver.atomic import atomic_write
 from solver.cli import script_logging
 from solver.io import open_result
@@ -36,6 +37,10 @@ verdict["fit"]["points_excluded"] += [
     {"index": int(i), "reason": "excluded by the campaign config (fit.exclude_velocities)"}
     for i in np.flatnonzero(~keep)
 ]
+verdict["purpose"] = sm.params.purpose
+if sm.params.purpose == "smoke test":
+    verdict["not_a_measurement"] = SMOKE_TEST_WARNING
+    logging.warning("%s", SMOKE_TEST_WARNING)
 verdict["workflow"] = {
     "summary": sm.input.summary,
     "weighted": sm.params.weighted,

@@ -1,6 +1,6 @@
-"""The quick campaign runs end to end with the real solver, in a fresh folder, on 2 cores.
+"""The smoke campaign runs end to end with the real solver, in a fresh folder, on 2 cores.
 
-`snakemake -j2 --configfile config/quick.yaml` in a copy of the workflow (its own
+`snakemake -j2 --configfile config/smoke.yaml` in a copy of the workflow (its own
 .snakemake/ state and results/), then: every output Snakemake declares for the campaign
 exists and is up to date (`--summary`), each run has its log and benchmark, the verdict holds
 a finite exponent, and a second invocation has nothing to do. This is the CI's end-to-end
@@ -18,31 +18,31 @@ import yaml
 
 from test_workflow_synthetic import REPO, copy_workflow, snakemake
 
-QUICK = ["--configfile", "config/quick.yaml"]
+SMOKE = ["--configfile", "config/smoke.yaml"]
 
 
 @pytest.fixture(scope="module")
-def quick_campaign(tmp_path_factory):
-    workdir = copy_workflow(tmp_path_factory.mktemp("quick") / "campaign")
+def smoke_campaign(tmp_path_factory):
+    workdir = copy_workflow(tmp_path_factory.mktemp("smoke") / "campaign")
     start = time.perf_counter()
-    result = snakemake(workdir, "-j2", *QUICK)
+    result = snakemake(workdir, "-j2", *SMOKE)
     elapsed = time.perf_counter() - start
-    print(f"quick campaign: {elapsed:.0f} s wall on -j2")
+    print(f"smoke campaign: {elapsed:.0f} s wall on -j2")
     return workdir, result, elapsed
 
 
-def quick_labels():
-    campaign = yaml.safe_load((REPO / "config/quick.yaml").read_text())
+def smoke_labels():
+    campaign = yaml.safe_load((REPO / "config/smoke.yaml").read_text())
     return [f"{v:.2f}" for v in campaign["velocities"]]
 
 
-def test_every_declared_output_exists_and_is_up_to_date(quick_campaign):
-    workdir, _, _ = quick_campaign
-    table = snakemake(workdir, "--summary", *QUICK).stdout.strip().splitlines()
+def test_every_declared_output_exists_and_is_up_to_date(smoke_campaign):
+    workdir, _, _ = smoke_campaign
+    table = snakemake(workdir, "--summary", *SMOKE).stdout.strip().splitlines()
     header = table[0].split("\t")
     rows = [dict(zip(header, line.split("\t"))) for line in table[1:]]
     outputs = {row["output_file"]: row for row in rows}
-    expected = {f"results/runs/U{label}.nc" for label in quick_labels()} | {
+    expected = {f"results/runs/U{label}.nc" for label in smoke_labels()} | {
         "results/summary.nc", "results/richardson_zaki.json",
         *(f"results/plots/{name}.{ext}" for name in
           ("fluidization", "axial_profiles", "radial_profiles", "snapshots")
@@ -52,30 +52,33 @@ def test_every_declared_output_exists_and_is_up_to_date(quick_campaign):
     for name, row in outputs.items():
         assert (workdir / name).stat().st_size > 0, name
         assert row["status"] == "ok", row
-    for label in quick_labels():
+    for label in smoke_labels():
         assert (workdir / f"results/logs/simulate/U{label}.log").exists()
         assert (workdir / f"results/benchmarks/simulate/U{label}.tsv").exists()
 
 
-def test_verdict_holds_a_finite_exponent(quick_campaign):
-    workdir, _, _ = quick_campaign
+def test_verdict_holds_a_finite_exponent(smoke_campaign):
+    workdir, _, _ = smoke_campaign
     verdict = json.loads((workdir / "results/richardson_zaki.json").read_text())
     n = verdict["fit"]["n"]
     assert n is not None and math.isfinite(n), verdict["fit"]
-    assert len(verdict["fit"]["points_used"]) == len(quick_labels())
-    print(f"quick campaign: n = {n:.3f} +- {verdict['fit']['n_stderr']}, "
+    assert len(verdict["fit"]["points_used"]) == len(smoke_labels())
+    # config/smoke.yaml's fit is a smoke test, and the JSON says so in words
+    assert verdict["purpose"] == "smoke test"
+    assert "not a measurement" in verdict["not_a_measurement"]
+    print(f"smoke campaign: n = {n:.3f} +- {verdict['fit']['n_stderr']}, "
           f"u_t = {verdict['fit']['u_t']:.4f} m/s")
 
 
-def test_second_invocation_has_nothing_to_do(quick_campaign):
-    workdir, _, _ = quick_campaign
-    result = snakemake(workdir, "-n", *QUICK)
+def test_second_invocation_has_nothing_to_do(smoke_campaign):
+    workdir, _, _ = smoke_campaign
+    result = snakemake(workdir, "-n", *SMOKE)
     assert "Nothing to be done" in result.stdout + result.stderr, result.stdout
 
 
-def test_report_builds(quick_campaign):
-    workdir, _, _ = quick_campaign
-    snakemake(workdir, *QUICK, "--report", "report.html")
+def test_report_builds(smoke_campaign):
+    workdir, _, _ = smoke_campaign
+    snakemake(workdir, *SMOKE, "--report", "report.html")
     assert (workdir / "report.html").stat().st_size > 10_000
 
 
@@ -101,7 +104,7 @@ def test_killed_run_resumes_from_its_checkpoint(tmp_path):
     workdir = copy_workflow(tmp_path / "campaign")
     (workdir / "resume.yaml").write_text(RESUME_CAMPAIGN)
     target = "results/runs/U15.25.nc"
-    args = [target, "-j1", "--configfile", "config/quick.yaml", "resume.yaml"]
+    args = [target, "-j1", "--configfile", "config/smoke.yaml", "resume.yaml"]
     log = workdir / "results/logs/simulate/U15.25.log"
     env = {**os.environ, "PYTHONPATH": str(workdir)}  # its solver/ snapshot, as snakemake()
     proc = subprocess.Popen([sys.executable, "-m", "snakemake", *args], cwd=workdir, env=env,
