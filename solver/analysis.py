@@ -3,7 +3,7 @@
 * :func:`fit_richardson_zaki`: least squares of ln U against ln(1 - phi) for the
   Richardson-Zaki law U = u_t (1 - phi)^n (paper eq. 10), optionally weighted by each
   point's time-averaging uncertainty of phi.
-* Correlations of physics.md section 9 evaluated for the configured bead, fluid and pipe:
+* Correlations of docs/model.md §9 evaluated for the configured bead, fluid and pipe:
   single-sphere terminal velocity from six drag laws (scipy root finding) and the
   exponent n of Richardson & Zaki (1954), Garside & Al-Dibouni (1977), Khan & Richardson
   (1989) and Rowe (1987). Values and citations live in ``config/literature.yaml``.
@@ -287,7 +287,7 @@ def fit_summary(
 
 
 # ======================================================================================
-# Correlations (physics.md 9)
+# Correlations (docs/model.md §9)
 @dataclass(frozen=True)
 class BedProperties:
     """The SI properties the correlations need: bead diameter d [m], densities [kg/m3],
@@ -303,11 +303,7 @@ class BedProperties:
 
     @classmethod
     def from_config(cls, cfg: Any) -> "BedProperties":
-        """From a :class:`solver.config.Config` (or anything ``load_config`` accepts)."""
-        from .config import Config, load_config
-
-        if not isinstance(cfg, Config):
-            cfg = load_config(cfg)
+        """From a validated :class:`solver.config.Config` (``load_config`` of a path or dict)."""
         return cls(
             d=2.0 * cfg.particles.radius,
             rho_p=cfg.particles.density,
@@ -329,12 +325,12 @@ class BedProperties:
 
 
 def archimedes_number(d: float, rho_p: float, rho_f: float, nu: float, g: float) -> float:
-    """Ar = g d^3 (rho_p/rho_f - 1) / nu^2 (1.209e5 for the paper's bead; physics.md 9)."""
+    """Ar = g d^3 (rho_p/rho_f - 1) / nu^2 (1.209e5 for the paper's bead; docs/model.md §9)."""
     return g * d**3 * (rho_p / rho_f - 1.0) / nu**2
 
 
 def _cd_schiller_naumann(Re):
-    # the model's own law (physics.md 4.1): 24/Re below 0.5, 0.44 from 1000
+    # the model's own law (docs/model.md §4.1): 24/Re below 0.5, 0.44 from 1000
     if Re < 0.5:
         return 24.0 / Re
     if Re < 1000.0:
@@ -404,7 +400,7 @@ def terminal_velocity(
 
     Solves the force balance C_D(Re) Re^2 = (4/3) Ar (Ar of :func:`archimedes_number`)
     for Re with Brent's method (scipy.optimize.brentq) on a bracket 1e-10..1e8.
-    Schiller-Naumann for the paper's bead: 0.2717 m/s, Re_t = 543 (physics.md 9).
+    Schiller-Naumann for the paper's bead: 0.2717 m/s, Re_t = 543 (docs/model.md §9).
     """
     if not rho_p > rho_f:
         raise ValueError(f"rho_p = {rho_p}: must exceed rho_f = {rho_f} for a settling sphere")
@@ -444,7 +440,7 @@ def n_khan_richardson_1989(Ar: float, d_over_D: float, wall_factor: float = 1.24
     """Khan & Richardson (1989): (4.8 - n)/(n - 2.4) = 0.043 Ar^0.57 [1 - 1.24 (d/D)^0.27].
 
     ``wall_factor=0`` gives the unbounded value (2.47 for the paper's bead; 2.52 with the
-    wall term). physics.md 9 explains why 1.24, not 2.4, is taken as the published factor.
+    wall term). docs/model.md §9 explains why 1.24, not 2.4, is taken as the published factor.
     """
     a = 0.043 * Ar**0.57 * (1.0 - wall_factor * d_over_D**0.27)
     return (4.8 + 2.4 * a) / (1.0 + a)
@@ -461,8 +457,7 @@ def richardson_zaki_correlations(
 ) -> dict[str, Any]:
     """Terminal velocities and correlation exponents for a bead, fluid and pipe.
 
-    ``bed`` is a :class:`BedProperties`, a Config (or a path/dict for ``load_config``), or
-    None for the paper's case. Re_t for the n-correlations comes from ``drag_law``
+    ``bed`` is a :class:`BedProperties`, a validated Config, or None for the paper's case. Re_t for the n-correlations comes from ``drag_law``
     (default Schiller-Naumann, the model's own law). Returns a JSON-ready dict.
     """
     if bed is None:

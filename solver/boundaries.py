@@ -1,15 +1,15 @@
-"""Pipe geometry and the open-end boundary conditions of the fluid (physics.md 7).
+"""Pipe geometry and the open-end boundary conditions of the fluid (docs/model.md §7).
 
 * ``stepped_pipe``: the staircase circular pipe, axis on a node corner; the paper's D = 26.2
   gives a 28 x 28 section with 540 fluid nodes and the area-equivalent particle wall radius
-  R_w = sqrt(540/pi) = 13.11 (physics.md 7.1). Walls are half-way bounce-back on the solid mask
+  R_w = sqrt(540/pi) = 13.11 (docs/model.md §7.1). Walls are half-way bounce-back on the solid mask
   (done inside ``solver.fluid.fused_step``).
 * ``inlet_profile``: the 8-neighbour smoothed flat profile, mean 0.9417 u_0 on the 540 nodes.
 * ``InletForcing``: the forcing plane k_in = 1, F = 2 rho (u_in - u*), with layer 0 closed by
   non-equilibrium extrapolation from layer 1's *bare* momentum (default) or the paper's literal
-  zero-gradient copy (measured to drift and blow up after ~59 000 steps, physics.md 7.2).
+  zero-gradient copy (no pressure anchor: the density drifts, docs/model.md §7.3, §11.11).
 * ``Outlet``: top layer closed by non-equilibrium extrapolation anchored at rho_0 = 8 (default)
-  or the literal zero-gradient copy (no pressure anchor: the density creeps, physics.md 7.3).
+  or the literal zero-gradient copy (no pressure anchor: the density creeps, docs/model.md §7.3).
 
 The numerics of these closures run inside the fused kernel of ``solver.fluid`` (one pass over
 memory); this module holds the geometry and the validated parameter objects.
@@ -22,12 +22,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["PipeGeometry", "stepped_pipe", "inlet_profile", "InletForcing", "Outlet", "pipe_fluid",
+from .lattice import get_lattice
+
+__all__ = ["PipeGeometry", "section_size", "section_fluid_mask", "stepped_pipe", "inlet_profile", "InletForcing", "Outlet", "pipe_fluid",
            "pipe_flow_diagnostics",
-           "CLOSURES", "PAPER_PIPE_DIAMETER"]
+           "CLOSURES", "MAX_INLET_MACH", "PAPER_PIPE_DIAMETER"]
 
 CLOSURES = ("extrapolation", "zero_gradient")
-PAPER_PIPE_DIAMETER = 26.2  # lattice units (101.6 mm / 3.876 mm, physics.md 8)
+#: Largest lattice Mach number u_0 / c_s of the inlet's peak velocity (docs/model.md §2).
+MAX_INLET_MACH = 0.1
+PAPER_PIPE_DIAMETER = 26.2  # lattice units (101.6 mm / 3.876 mm, docs/model.md §8)
 
 
 class PipeGeometry(NamedTuple):
@@ -40,14 +44,34 @@ class PipeGeometry(NamedTuple):
     axis: tuple  # (x_c, y_c) = ((n-1)/2, (n-1)/2), a node corner
     nz: int
     inlet_plane: int  # k_in = 1, the forcing plane
-    particle_floor: float  # z_in = k_in + 0.5 (the "ideal screen", physics.md 7.4)
+    particle_floor: float  # z_in = k_in + 0.5 (the "ideal screen", docs/model.md §7.4)
     particle_ceiling: float  # z_out = nz - 1.5
 
 
+def section_size(diameter):
+    """Nodes n a side of the smallest even n x n section whose border ring is all solid.
+
+    A node (i, j) is fluid where its distance from the axis ((n-1)/2, (n-1)/2) is below D/2
+    (:func:`section_fluid_mask`). The border node nearest the axis lies at sqrt(c^2 + 1/4) with
+    c = (n-1)/2, so n is the smallest even number with c^2 + 1/4 >= (D/2)^2: 28 for the paper's
+    D = 26.2 cells (docs/model.md §7.1)."""
+    radius_sq = (0.5 * float(diameter)) ** 2
+    n = max(2, 2 * int(np.floor(float(diameter) / 2.0)))
+    while ((n - 1) / 2.0) ** 2 + 0.25 < radius_sq:
+        n += 2
+    return n
+
+
+def section_fluid_mask(n, diameter):
+    """Boolean (n, n) mask of the staircase section's fluid nodes: distance from the axis
+    ((n-1)/2, (n-1)/2), a node corner, below D/2."""
+    idx = np.arange(n, dtype=np.float64) - (n - 1) / 2.0
+    return idx[:, None] ** 2 + idx[None, :] ** 2 < (0.5 * float(diameter)) ** 2
+
+
 def stepped_pipe(diameter=PAPER_PIPE_DIAMETER, nz=128, inlet_plane=1):
-    """Staircase pipe: node (i, j) is fluid where (i - x_c)^2 + (j - y_c)^2 < (D/2)^2 with the
-    axis on a node corner. The section has n = 2 ceil(D/2 - 1/2) + 2 nodes a side, so one solid
-    ring always closes it (28 for D = 26.2)."""
+    """Staircase pipe of :func:`section_size` x :func:`section_size` nodes and ``nz`` layers,
+    fluid on :func:`section_fluid_mask` (28 x 28 with 540 fluid nodes for D = 26.2)."""
     diameter = float(diameter)
     if not np.isfinite(diameter) or diameter < 2.0:
         raise ValueError(f"diameter: got {diameter!r}; need a finite diameter >= 2 lattice units")
@@ -56,12 +80,9 @@ def stepped_pipe(diameter=PAPER_PIPE_DIAMETER, nz=128, inlet_plane=1):
         raise ValueError(f"nz: got {nz}; need nz >= 4 (inlet layer, forcing plane, outlet layer)")
     if not 1 <= inlet_plane <= nz - 3:
         raise ValueError(f"inlet_plane: got {inlet_plane}; need 1 <= k_in <= nz - 3 = {nz - 3}")
-    radius = diameter / 2.0
-    n = 2 * int(np.ceil(radius - 0.5)) + 2
+    n = section_size(diameter)
     centre = (n - 1) / 2.0
-    idx = np.arange(n) - centre
-    r2 = idx[:, None] ** 2 + idx[None, :] ** 2
-    section = r2 < radius ** 2
+    section = section_fluid_mask(n, diameter)
     count = int(section.sum())
     solid = np.repeat((~section)[:, :, None], nz, axis=2)
     return PipeGeometry(
@@ -78,7 +99,7 @@ def stepped_pipe(diameter=PAPER_PIPE_DIAMETER, nz=128, inlet_plane=1):
 
 
 def inlet_profile(section_fluid):
-    """8-neighbour smoothed flat profile (physics.md 7.2).
+    """8-neighbour smoothed flat profile (docs/model.md §7.2).
 
     Returns (shape, mean_factor): shape[i, j] = (1/8) * (number of fluid nodes among the 4 face
     and 4 corner in-plane neighbours) on fluid nodes, 0 on solids; mean_factor is its mean over
@@ -106,14 +127,14 @@ def _check_closure(name, value):
 
 @dataclass(frozen=True)
 class InletForcing:
-    """Inlet forcing plane (physics.md 7.2).
+    """Inlet forcing plane (docs/model.md §7.2).
 
     velocity_profile : (nx, ny) target z velocity u_in at full ramp (0 on solids).
     plane : forcing plane index k_in (1).
     closure : "extrapolation" (layer 0 = f^eq(rho_1, u_in) + f(1) - f^eq(rho_1, j_1/rho_1), bare
         momentum; default) or "zero_gradient" (paper literal, drifts).
     ramp_steps : u_in rises linearly from 0 to the full profile over this many steps (0 =
-        impulsive start; ~5000 damps the quarter-wave acoustic mode, physics.md 7.2).
+        impulsive start; ~5000 damps the quarter-wave acoustic mode, docs/model.md §7.2).
     """
 
     velocity_profile: np.ndarray
@@ -132,11 +153,11 @@ class InletForcing:
 
     @classmethod
     def for_pipe(cls, geometry: PipeGeometry, superficial_velocity, closure="extrapolation", ramp_steps=0,
-                 max_mach=0.1, cs2=1.0 / 3.0):
+                 max_mach=MAX_INLET_MACH, lattice="D3Q19"):
         """Inlet of ``geometry`` delivering the superficial velocity U = mean(u_in) (lattice units)."""
         shape, factor = inlet_profile(geometry.section_fluid)
         u0 = float(superficial_velocity) / factor
-        mach = abs(u0) / np.sqrt(cs2)
+        mach = abs(u0) / np.sqrt(get_lattice(lattice).cs2)
         if mach > max_mach:
             raise ValueError(f"superficial_velocity: {superficial_velocity!r} gives inlet Mach "
                              f"u_0/c_s = {mach:.4g}, above the limit {max_mach}")
@@ -146,7 +167,7 @@ class InletForcing:
 
 @dataclass(frozen=True)
 class Outlet:
-    """Top layer k = nz - 1 (physics.md 7.3): "extrapolation" anchors it at ``density`` (default
+    """Top layer k = nz - 1 (docs/model.md §7.3): "extrapolation" anchors it at ``density`` (default
     rho_0 = 8); "zero_gradient" copies the unknown populations from k = nz - 2 (paper literal)."""
 
     closure: str = "extrapolation"
@@ -164,12 +185,10 @@ def pipe_fluid(viscosity, superficial_velocity, diameter=PAPER_PIPE_DIAMETER, nz
 
     Returns (fluid, geometry). Extra keyword arguments go to ``FluidSolver``."""
     from .fluid import FluidSolver
-    from .lattice import get_lattice
 
     geometry = stepped_pipe(diameter, nz)
-    lattice = get_lattice(solver_kwargs.get("lattice", "D3Q19"))
     inlet = InletForcing.for_pipe(geometry, superficial_velocity, closure=inlet_closure,
-                                  ramp_steps=ramp_steps, cs2=lattice.cs2)
+                                  ramp_steps=ramp_steps, lattice=solver_kwargs.get("lattice", "D3Q19"))
     outlet = Outlet(closure=outlet_closure, density=solver_kwargs.get("density", 8.0))
     fluid = FluidSolver(geometry.solid_mask, viscosity, inlet=inlet, outlet=outlet,
                         periodic=(False, False, False), **solver_kwargs)
@@ -177,7 +196,7 @@ def pipe_fluid(viscosity, superficial_velocity, diameter=PAPER_PIPE_DIAMETER, nz
 
 
 def pipe_flow_diagnostics(fluid, geometry, superficial_velocity, interior=(8, 8)):
-    """Health figures of a pipe run (physics.md 7.2, 7.3, 10 test 17), from the last collision.
+    """Health figures of a pipe run (docs/model.md §7.2, 7.3, 10 test 17), from the last collision.
 
     Returns a dict: ``flux_ratio[k]`` = sum over the section of u_z at plane k divided by
     N U (N = fluid nodes per section); ``rho_min``/``rho_max`` over fluid nodes; ``mach_max``;

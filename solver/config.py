@@ -4,14 +4,15 @@ A run is described by a YAML file in SI units with the sections ``fluid``, ``par
 ``pipe``, ``inlet``, ``gravity`` (a scalar), ``numerics`` and ``run`` (the key reference,
 with units, defaults and limits, is ``docs/config.md``, generated from :data:`SCHEMA` by
 :func:`config_reference_markdown`). Every key has a default taken from the paper's case
-(Kroll-Rabotin et al., Table 1; physics.md section 8), so an empty file is a valid config.
+(Kroll-Rabotin et al., Table 1; docs/model.md §8), so an empty file is a valid config.
 
 :func:`load_config` merges the file (or a dict) over the defaults, applies ``--set``
 overrides (:func:`apply_overrides`), checks every key (unknown key, type, finiteness,
 range) and then the cross-key limits that need the lattice conversion of
 :mod:`solver.units` (inlet Mach number, tau_0 - 1/2 > 0, grid size, bead packing, DEM
 contact resolution). The first violation raises :class:`ConfigError` whose message is one
-line: ``dotted.key = value: limit``. Nothing here imports numba.
+line: ``dotted.key = value: limit``. Validation compiles nothing: the numba kernels of the
+modules it imports for their limits are compiled on first call only.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import yaml
 
+from . import analysis, particles, units
 from .errors import ConfigError  # owned by the leaf module; re-exported here
 
 __all__ = [
@@ -152,10 +154,10 @@ def _fmt(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-_FORCE_DOC = "switch for the {} term of the particle equation of motion (physics.md 4, 5)"
+_FORCE_DOC = "switch for the {} term of the particle equation of motion (docs/model.md §4, 5)"
 
 #: The complete schema: section -> key -> :class:`Key`, or a nested dict for sub-sections.
-#: ``gravity`` is a top-level scalar key. Defaults are the paper's case (physics.md 8).
+#: ``gravity`` is a top-level scalar key. Defaults are the paper's case (docs/model.md §8).
 SCHEMA: dict[str, Any] = {
     "fluid": {
         "density": Key("float", 1000.0, "kg/m3", "fluid density rho_f", low=0.0, low_open=True),
@@ -172,7 +174,7 @@ SCHEMA: dict[str, Any] = {
             0.97,
             "-",
             "normal coefficient of restitution (a velocity ratio unless "
-            "restitution_is_energy_ratio; physics.md 6, 11.6)",
+            "restitution_is_energy_ratio; docs/model.md §6, 11.6)",
             low=0.0,
             high=1.0,
             low_open=True,
@@ -182,7 +184,7 @@ SCHEMA: dict[str, Any] = {
             False,
             "-",
             "read restitution as the paper's energy ratio k; the velocity restitution is "
-            "then sqrt(restitution) (physics.md 11.6)",
+            "then sqrt(restitution) (docs/model.md §11.6)",
         ),
         "friction": Key("float", 0.3, "-", "Coulomb friction coefficient f_C", low=0.0),
         "stiffness": Key(
@@ -210,14 +212,14 @@ SCHEMA: dict[str, Any] = {
             "float",
             0.1525,
             "m/s",
-            "superficial velocity U = mean of the imposed inlet profile (physics.md 7.2)",
+            "superficial velocity U = mean of the imposed inlet profile (docs/model.md §7.2)",
             low=0.0,
         ),
         "ramp_time": Key(
             "float",
             0.75,
             "s",
-            "linear ramp of the inlet velocity from 0 (0.75 s = 5000 steps; physics.md 7.2); "
+            "linear ramp of the inlet velocity from 0 (0.75 s = 5000 steps; docs/model.md §7.2); "
             "must not exceed run.averaging_start",
             low=0.0,
         ),
@@ -239,32 +241,32 @@ SCHEMA: dict[str, Any] = {
         ),
         "time_step": Key("float", 150e-6, "s", "fluid time step dt", low=0.0, low_open=True),
         "lattice": Key(
-            "str", "D3Q19", "-", "velocity set (physics.md 1.1)", choices=("D3Q19", "FCHC18")
+            "str", "D3Q19", "-", "velocity set (docs/model.md §1.1)", choices=("D3Q19", "FCHC18")
         ),
         "collision": Key(
             "str",
             "hybrid",
             "-",
             "collision operator: hybrid regularized (default), regularized, or plain BGK "
-            "(verification only; physics.md 1.3, 7.2)",
+            "(verification only; docs/model.md §1.3, 7.2)",
             choices=("hybrid", "regularized", "bgk"),
         ),
         "hybrid_sigma": Key(
             "float",
             0.99,
             "-",
-            "weight of the Pi^neq stress in the hybrid regularization (physics.md 7.2)",
+            "weight of the Pi^neq stress in the hybrid regularization (docs/model.md §7.2)",
             low=0.0,
             high=1.0,
         ),
         "smagorinsky_constant": Key(
-            "float", 0.1, "-", "Smagorinsky constant C_S (physics.md 2)", low=0.0
+            "float", 0.1, "-", "Smagorinsky constant C_S (docs/model.md §2)", low=0.0
         ),
         "dem_substeps": Key(
             "int",
             2,
             "-",
-            "DEM sub-steps per fluid step (physics.md 6); a contact must span >= 10 sub-steps. "
+            "DEM sub-steps per fluid step (docs/model.md §6); a contact must span >= 10 sub-steps. "
             "2 is the cheapest that keeps the bed within 1 % of 10 (4 packings: -0.9 +- 0.6 %), "
             "the restitution 0.970 +- 0.001 on average over contact onsets and every single "
             "collision within 0.004 of it (26 sub-steps per pair contact; README, convergence study)",
@@ -275,7 +277,7 @@ SCHEMA: dict[str, Any] = {
             "superficial",
             "-",
             "drag closure: superficial (Di Felice, default), paper (eq. 7 literal), "
-            "mixed (physics.md 4.1)",
+            "mixed (docs/model.md §4.1)",
             choices=("superficial", "paper", "mixed"),
         ),
         "precision": Key(
@@ -288,7 +290,7 @@ SCHEMA: dict[str, Any] = {
             False,
             "-",
             "subtract a bead's own volume from the solids fraction that hinders its drag "
-            "(physics.md 3.2); the mixture density of its gravity term keeps the whole phi",
+            "(docs/model.md §3.2); the mixture density of its gravity term keeps the whole phi",
         ),
         "acceleration_filter_steps": Key(
             "float",
@@ -330,7 +332,7 @@ SCHEMA: dict[str, Any] = {
             "extrapolation",
             "-",
             "outlet closure: non-equilibrium extrapolation anchored at rho_0 (default) or "
-            "the paper's zero gradient (drifts; physics.md 7.3)",
+            "the paper's zero gradient (drifts; docs/model.md §7.3)",
             choices=("extrapolation", "zero_gradient"),
         ),
         "forces": {
@@ -430,7 +432,7 @@ class FluidConfig:
 
 @dataclass(frozen=True)
 class ParticlesConfig:
-    """``particles``: beads (physics.md 4-6). SI units; see :data:`SCHEMA`."""
+    """``particles``: beads (docs/model.md §4-6). SI units; see :data:`SCHEMA`."""
 
     count: int
     radius: float
@@ -442,7 +444,7 @@ class ParticlesConfig:
 
     @property
     def velocity_restitution(self) -> float:
-        """Velocity restitution e used by the DEM (sqrt of an energy ratio; physics.md 11.6)."""
+        """Velocity restitution e used by the DEM (sqrt of an energy ratio; docs/model.md §11.6)."""
         return math.sqrt(self.restitution) if self.restitution_is_energy_ratio else self.restitution
 
 
@@ -533,8 +535,6 @@ class Config:
 
     def lattice(self):
         """The lattice-unit parameters of this config (:func:`solver.units.lattice_parameters`)."""
-        from . import units
-
         return units.lattice_parameters(self)
 
 
@@ -712,9 +712,7 @@ def _validate_dict(data: Any) -> Config:
     cfg = _build(normalized)
     _check_schedule(cfg)
     _check_fluidizable(cfg)
-    from . import units  # the cross-key limits need the SI -> lattice conversion
-
-    units.check_lattice_limits(cfg)
+    units.check_lattice_limits(cfg)  # the cross-key limits need the SI -> lattice conversion
     return cfg
 
 
@@ -722,16 +720,14 @@ def config_warnings(cfg: Config) -> list[str]:
     """Advisory one-line messages for a valid config that is likely not what was meant.
 
     - the inlet velocity is at or above the single-sphere (Schiller-Naumann) terminal
-      velocity, so the beads would be carried to the outlet (physics.md 9);
+      velocity, so the beads would be carried to the outlet (docs/model.md §9);
     - the bed expected from U = u_t (1 - phi)^2.4 is taller than a third of the space
-      between the particle floor and ceiling (physics.md 7.4 asks for Nz >= 3 H);
+      between the particle floor and ceiling (docs/model.md §7.4);
     - fewer than 20 DEM sub-steps per particle-pair contact (single collisions then miss
-      e = 0.970 by up to 0.016, measured at 13; physics.md 6 asks for about 50, but at 26 the
-      error averages out over the contact onsets: README, convergence study);
+      e = 0.970 by up to 0.016, measured at 13; at the default 26 the error averages out over the contact onsets:
+      docs/model.md §11.22);
     - float32 resolves tau_0 - 1/2 to worse than 1 %.
     """
-    from . import analysis, particles, units
-
     messages = []
     lp = units.lattice_parameters(cfg)
     U = cfg.inlet.superficial_velocity
@@ -758,9 +754,9 @@ def config_warnings(cfg: Config) -> list[str]:
                 messages.append(
                     f"pipe.height = {_fmt(cfg.pipe.height)}: the expected bed (H = {solid_height / phi:.3g} m "
                     f"for n = 2.4) is more than a third of the {room:.3g} m above the inlet "
-                    "(physics.md 7.4 asks for >= 3 H)"
+                    "(docs/model.md §7.4)"
                 )
-    # physics.md 6 asks for about 50; the measured threshold is in solver.particles
+    # the measured threshold is solver.particles' (docs/model.md §11.22)
     if lp.substeps_per_contact < particles.WARN_STEPS_PER_CONTACT:
         messages.append(
             f"numerics.dem_substeps = {lp.dem_substeps}: {lp.substeps_per_contact:.3g} sub-steps per "

@@ -1,6 +1,6 @@
 """Soft-sphere contacts: linear spring-dashpot with Coulomb friction, walls, cell-list search.
 
-physics.md section 6 (Cundall & Strack 1979; parameters from Van der Hoef et al. 2006).
+docs/model.md §6 (Cundall & Strack 1979; parameters from Van der Hoef et al. 2006).
 
 Design, chosen so that the contact step is parallel without write races and a ``numba.cuda``
 port can follow it one thread per particle:
@@ -59,9 +59,9 @@ WALL_CEILING = -4
 
 
 class PipeWalls(NamedTuple):
-    """Particle walls of the pipe (physics.md 6, 7.4): a cylinder of radius ``radius`` around the
+    """Particle walls of the pipe (docs/model.md §6, 7.4): a cylinder of radius ``radius`` around the
     axis (axis_x, axis_y), the inlet screen at z = z_floor and the ceiling at z = z_ceiling.
-    Lattice units. Walls act as fixed spheres of infinite radius [P]."""
+    Lattice units. Walls act as fixed spheres of infinite radius."""
 
     axis_x: float
     axis_y: float
@@ -202,7 +202,7 @@ def neighbour_pairs(position, cutoff):
 def spring_dashpot_contact(
     nx, ny, nz, overlap, vcx, vcy, vcz, xix, xiy, xiz, lever, kn, etan, kt, etat, friction, dt
 ):
-    """One contact seen from particle i (physics.md 6).
+    """One contact seen from particle i (docs/model.md §6).
 
     n points from i to the partner; v_c is the contact-point velocity of i relative to the partner.
     Returns the force on i (normal + tangential), the torque on i (lever n x F_t) and the updated
@@ -305,68 +305,6 @@ def relabel_history(history_start, count, partner, spring, new_index, capacity):
                 new_spring[fill[owner], d] = sign * spring[s, d]
             fill[owner] += 1
     return new_start, new_count, new_partner, new_spring
-
-
-@njit(cache=True)
-def history_from_slots(partner_rows, spring_rows, count, capacity):
-    """The compact history (history_start, partner, spring; ``capacity`` slots) of a history
-    in fixed slots per bead (partner_rows (N, S), spring_rows (N, S, 3), count[i] in use in
-    row i: the format before 2026-12-17, third session)."""
-    n = partner_rows.shape[0]
-    history_start = np.zeros(n, dtype=np.int64)
-    partner = np.zeros(capacity, dtype=np.int64)
-    spring = np.zeros((capacity, 3))
-    m = 0
-    for i in range(n):
-        history_start[i] = m
-        for s in range(count[i]):
-            partner[m] = partner_rows[i, s]
-            for d in range(3):
-                spring[m, d] = spring_rows[i, s, d]
-            m += 1
-    return history_start, partner, spring
-
-
-@njit(cache=True)
-def history_slots(history_start, count, partner, spring, slots):
-    """The compact history as fixed slots per bead: (partner_rows (N, slots), spring_rows
-    (N, slots, 3)); row i holds count[i] contacts, the rest zero (for inspection and tests)."""
-    n = history_start.shape[0]
-    partner_rows = np.zeros((n, slots), dtype=np.int64)
-    spring_rows = np.zeros((n, slots, 3))
-    for i in range(n):
-        for s in range(count[i]):
-            partner_rows[i, s] = partner[history_start[i] + s]
-            for d in range(3):
-                spring_rows[i, s, d] = spring[history_start[i] + s, d]
-    return partner_rows, spring_rows
-
-
-@njit(cache=True)
-def drop_lower_partners(partner, spring, count):
-    """Keep in each history row only the walls and the pairs whose partner id is above the
-    row's, in their order (in place). A history written before 2026-12-17 held every pair
-    twice, once in each bead's row, with exactly negated springs; this leaves the copy of the
-    pair's lower index, which is the one the contact kernel now keeps."""
-    for i in range(partner.shape[0]):
-        kept = 0
-        for s in range(count[i]):
-            q = partner[i, s]
-            if q < 0 or q > i:
-                partner[i, kept] = q
-                for d in range(3):
-                    spring[i, kept, d] = spring[i, s, d]
-                kept += 1
-        count[i] = kept
-
-
-def history_count_from_terminated_rows(partner):
-    """Slots in use per row of a partner array whose rows end at the first -1 (the history
-    format of checkpoints written before 2026-12-17)."""
-    partner = np.asarray(partner)
-    empty = partner == -1
-    count = np.where(empty.any(axis=1), empty.argmax(axis=1), partner.shape[1])
-    return count.astype(HISTORY_COUNT_DTYPE)
 
 
 @njit(cache=True, inline="always")
@@ -502,23 +440,6 @@ def reverse_neighbour_list(offsets, neighbours):
         reverse_entries[fill[j]] = s
         fill[j] += 1
     return reverse_offsets, reverse_entries
-
-
-@njit(cache=True)
-def upper_half_list(offsets, neighbours):
-    """The entries j > i of a neighbour list, in their order (a list written before
-    2026-12-17 held both directions of every pair)."""
-    n = offsets.shape[0] - 1
-    kept_offsets = np.zeros(n + 1, dtype=np.int64)
-    kept = np.empty(neighbours.shape[0], dtype=np.int64)
-    m = 0
-    for i in range(n):
-        for s in range(offsets[i], offsets[i + 1]):
-            if neighbours[s] > i:
-                kept[m] = neighbours[s]
-                m += 1
-        kept_offsets[i + 1] = m
-    return kept_offsets, kept[:m].copy()
 
 
 @njit(cache=True)
@@ -784,7 +705,7 @@ def _particle_contacts(
         nx_ = dx * inverse_dist
         ny_ = dy * inverse_dist
         nz_ = dz * inverse_dist
-        # v_c = v_i - v_j + (r w_i + r w_j) x n  (physics.md 6)
+        # v_c = v_i - v_j + (r w_i + r w_j) x n  (docs/model.md §6)
         sx = radius * (wi0 + angular_velocity[j_u, 0])
         sy = radius * (wi1 + angular_velocity[j_u, 1])
         sz = radius * (wi2 + angular_velocity[j_u, 2])
@@ -821,7 +742,7 @@ def _particle_contacts(
         pairs += 1
         deepest, used, overflow = _keep_contact(j, overlap, sp0, sp1, sp2, deepest, used,
                                                 overflow, partner_new, spring_new, write)
-    # walls: fixed spheres of infinite radius; m_eff = m_i (physics.md 6)
+    # walls: fixed spheres of infinite radius; m_eff = m_i (docs/model.md §6)
     ex = xi0 - axis_x
     ey = xi1 - axis_y
     rho_sq = ex * ex + ey * ey

@@ -1,13 +1,13 @@
-"""Four-way coupling between the lattice fluid and the Lagrangian particles (physics.md section 3).
+"""Four-way coupling between the lattice fluid and the Lagrangian particles (docs/model.md §3).
 
 Everything here is in lattice units on the grid convention of ``docs/architecture.md``: node
 (i, j, k) sits at position (i, j, k); scalar fields are (nx, ny, nz), vector fields (3, nx, ny, nz).
 
 The "distributed particle" of the paper: a particle's volume, and the reaction of the force the
 fluid exerts on it, are shared among the 8 nodes around its centre with trilinear weights that are
-renormalised over the fluid nodes among them (P3.2). The same weights interpolate fluid quantities
-to the particle (P3.5), so deposit and interpolation are adjoint and the bookkeeping identities of
-physics.md test 7 hold to round-off:
+renormalised over the fluid nodes among them (§3.2). The same weights interpolate fluid quantities
+to the particle (§3.5), so deposit and interpolation are adjoint and the bookkeeping identities of
+docs/model.md §10, test 7 hold to round-off:
 
     sum_n W_np = 1,   sum_n phi_n = sum_p V_p,   sum_n (1 - phi_n) F_n = -sum_p F_h,p.
 
@@ -21,9 +21,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-# physics.md 3.2 [D]: (1 - phi) is a divisor and the base of the hindrance power; clip phi so a
-# transiently over-packed node cannot make it vanish. Random close packing is ~0.64.
-MAX_SOLIDS_FRACTION = 0.62
+from .forces import SOLIDS_FRACTION_CLIP  # the fluid fraction 1 - phi uses the closures' clip
 
 
 @njit(cache=True)
@@ -40,10 +38,10 @@ def trilinear_weights(position, solid, periodic, nodes, weights):
     position (N, 3); solid (nx, ny, nz) bool; periodic (3,) bool.
     Fills nodes (N, 8) int64 with the flat (C-order) index of each corner node of the cell
     around x_p (wrapped on periodic axes), and weights (N, 8) with
-    W = prod_d [a_d s_d + (1 - a_d)(1 - s_d)], corner index a = 4 a_x + 2 a_y + a_z (P3.2).
+    W = prod_d [a_d s_d + (1 - a_d)(1 - s_d)], corner index a = 4 a_x + 2 a_y + a_z (§3.2).
     Every later kernel is then a plain gather or scatter through these indices.
     A particle whose 8 nodes are all solid (it sits in a staircase notch, or overlaps the
-    cylindrical particle wall, which does not coincide with the fluid's staircase, P7.1) is
+    cylindrical particle wall, which does not coincide with the fluid's staircase, §7.1) is
     given to its nearest fluid node within the 4 x 4 x 4 neighbourhood, stored as a single
     corner of weight 1, so deposit and back-coupling stay exact.
     Returns the number of particles with no fluid node even there (the caller treats a
@@ -135,7 +133,7 @@ def cell_order(position, shape):
 
 @njit(cache=True)
 def deposit_volume(nodes, weights, volume, phi):
-    """phi_n = sum_p W_np V_p (V_cell = 1, P3.2). Overwrites phi. Serial scatter: 8 N adds, no races."""
+    """phi_n = sum_p W_np V_p (V_cell = 1, §3.2). Overwrites phi. Serial scatter: 8 N adds, no races."""
     flat = phi.reshape(-1)
     flat[:] = 0.0
     for p in range(nodes.shape[0]):
@@ -147,7 +145,7 @@ def deposit_volume(nodes, weights, volume, phi):
 
 @njit(cache=True, parallel=True)
 def self_volume_fraction(weights, volume, out):
-    """The share of phi_p that is the particle's own volume: V_p sum_a W_a^2 (P3.2 self-volume)."""
+    """The share of phi_p that is the particle's own volume: V_p sum_a W_a^2 (§3.2 self-volume)."""
     for p in prange(weights.shape[0]):
         s = 0.0
         for a in range(8):
@@ -157,7 +155,7 @@ def self_volume_fraction(weights, volume, out):
 
 @njit(cache=True, parallel=True)
 def interpolate_scalar(field, nodes, weights, out):
-    """out_p = sum_a W_a field[node_a] (P3.5)."""
+    """out_p = sum_a W_a field[node_a] (§3.5)."""
     flat = field.reshape(-1)
     for p in prange(nodes.shape[0]):
         s = 0.0
@@ -184,7 +182,7 @@ def _vector_at(flat, size, nodes, weights, p):
 
 @njit(cache=True, parallel=True)
 def interpolate_vector(field, nodes, weights, out):
-    """out_p,d = sum_a W_a field[d, node_a] for a (3, nx, ny, nz) field (P3.5)."""
+    """out_p,d = sum_a W_a field[d, node_a] for a (3, nx, ny, nz) field (§3.5)."""
     size = field.shape[1] * field.shape[2] * field.shape[3]
     flat = field.reshape(-1)
     for p in prange(nodes.shape[0]):
@@ -196,7 +194,7 @@ def interpolate_coupling_fields(node_fields, nodes, weights, volume, exclude_sel
                                 vorticity_out, acceleration_out, phi_out, self_phi_out,
                                 mixture_phi_out):
     """Everything a bead feels, gathered in one kernel from the per-node records that
-    ``vorticity_and_material_acceleration`` writes (P3.5).
+    ``vorticity_and_material_acceleration`` writes (§3.5).
 
     u_out = the mean of the last two fluid velocities (see FluidizedBed._interpolate for why),
     vorticity_out, acceleration_out: the vector fields, phi_out: the solids fraction; each is
@@ -249,7 +247,7 @@ def interpolate_coupling_fields(node_fields, nodes, weights, volume, exclude_sel
 
 @njit(cache=True)
 def spread_reaction_momentum(nodes, weights, fluid_on_particle, momentum):
-    """Back-coupling as momentum (P3.1, P3.4): G_n = -sum_p W_np F_h,p, added to ``momentum``.
+    """Back-coupling as momentum (§3.1, §3.4): G_n = -sum_p W_np F_h,p, added to ``momentum``.
 
     F_h is the force of the fluid on the particle; its reaction acts on the interstitial fluid,
     a fraction (1 - phi_n) of the node's volume, so the force density is F_n = G_n / (1 - phi_n)
@@ -294,7 +292,7 @@ def _mean_mass_flux(rho_u_own, rho_neighbour, u_neighbour):
 @njit(cache=True, parallel=True)
 def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, inlet_plane, out,
                        k_first=0, k_end=-1, general_only=False):
-    """f_phi = rho/(1 - phi) (dphi/dt + u . grad phi), P3.1 with the corrected sign (section 11.1),
+    """f_phi = rho/(1 - phi) (dphi/dt + u . grad phi), §3.1 with the corrected sign (§11.1),
     discretised so that the fluid's volume sum_n (1 - phi_n) rho_n is conserved by the discrete
     fluxes, not only in the continuum limit.
 
@@ -310,26 +308,21 @@ def volume_mass_source(phi, phi_previous, velocity, density, solid, periodic, in
     Measured (issue 4): the central difference of phi at the node with its own velocity (the
     first implementation) lost 3.7 % of the superficial velocity across the bed's one-cell-sharp
     bottom front (verification/bed_momentum_balance.py); this form gives +1.7 %, and keeps
-    the slab of physics.md test 8 to a fluid-volume drift of 8e-5 in 1e4 steps. Two forms
+    the slab of docs/model.md §10, test 8 to a fluid-volume drift of 8e-5 in 1e4 steps. Two forms
     with smaller bed errors were rejected: the exact one, from the streamed populations
     themselves (volume conserved to 1e-13), blew up in the paper's settling bed at step 650,
     its source feeding on the populations' grid-scale noise; a log-difference form
     (rho u . grad ln chi, -0.7 %) drifts 1.8e-4 in test 8.
 
-    Walls carry no face flux. ``inlet_plane`` k_in >= 0 (the inlet forcing plane, physics.md
-    7.2; -1 for none): no source on k <= k_in, where the forcing pins the velocity and mass
+    Walls carry no face flux. ``inlet_plane`` k_in >= 0 (the inlet forcing plane, docs/model.md
+    §7.2; -1 for none): no source on k <= k_in, where the forcing pins the velocity and mass
     injected there leaked out through the inlet layer (measured: inlet flux 0.947 U); the face
     k_in + 1/2 gives its whole exchange to the node above, so the sum is kept. That face's
     flux is the forcing plane's own rho u_in, the superficial inflow through the screen (the
     plane holds no beads), not the mean with the node above: the mean counted that node's
     interstitial velocity, so a bed resting on the screen got a source that grew with the
-    fluid's velocity in its bottom layer. Measured 2026-12-17: with the mean, the paper's bed
-    at 6 cm/s went unstable at step 1950 (an oscillation across the forcing plane, growing
-    about 1.5 times per 50 steps under the packed bed, phi ~ 0.6 on the screen), and a
-    4000-bead bed in the 4 cm pipe carried 1.09 U above it at 6 cm/s and 1.21 U packed at
-    2.5 cm/s; with the plane's flux the paper bed stays within 0.3 % of rho_0 and the small bed
-    carries 0.988 U and 0.956 U (at 15.25 cm/s: 1.007 U against 1.018). Giving the face only
-    its half (no transfer) lost a quarter of the flux, 0.73-0.77 U, with either flux.
+    fluid's velocity in its bottom layer and drove an oscillation across the forcing plane;
+    giving the face only its half lost a quarter of the flux (docs/model.md §11.19).
 
     Only the layers k_first <= k < k_end are computed (k_end -1: to the top), the others keep
     their values: ``active_layers`` gives a slab outside which the source is zero.
@@ -486,7 +479,7 @@ def _mass_source_at(phi, phi_previous, velocity, density, solid, periodic, inlet
 
 @njit(cache=True, inline="always")  # inlined: a call keeps the interior loops scalar
 def _inverse_fluid_fraction(phi):
-    return 1.0 / (1.0 - min(phi, MAX_SOLIDS_FRACTION))
+    return 1.0 / (1.0 - min(phi, SOLIDS_FRACTION_CLIP))
 
 
 @njit(cache=True)
@@ -511,7 +504,7 @@ def vorticity_and_material_acceleration(velocity, velocity_previous, phi, solid,
                                         material_acceleration, node_fields, filter_weight=1.0,
                                         k_first=0, k_end=-1):
     """Nodal w = curl u and Du/Dt = (u^n - u^(n-1)) + (u^n . grad) u^n by central differences
-    (P3.5), written with what the beads gather into one record per node.
+    (§3.5), written with what the beads gather into one record per node.
 
     Solid nodes carry u = 0 (no-slip walls), so they enter the differences as they are.
     ``filter_weight`` w < 1 makes ``material_acceleration`` an exponential average in time
@@ -606,9 +599,9 @@ def _fields_at(velocity, velocity_previous, phi, solid, material_acceleration, n
 @njit(cache=True, parallel=True)
 def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration, fluid_mass,
                    stress_gradient_removed, added_mass_removed, out):
-    """The part of F_h whose reaction the fluid receives (P3.4, with two measured amendments).
+    """The part of F_h whose reaction the fluid receives (§3.4, with two measured amendments).
 
-    F_h = V_p [f_D + f_LS + f_LR + rho_f ((1 + C_M) Du/Dt - C_M dv_p/dt)] (P4). With
+    F_h = V_p [f_D + f_LS + f_LR + rho_f ((1 + C_M) Du/Dt - C_M dv_p/dt)] (§4). With
     ``fluid_mass`` = rho_f V_p, s = ``stress_gradient_removed`` (1 or 0) and
     c = ``added_mass_removed`` (C_M or 0):
 
@@ -616,7 +609,7 @@ def exchange_force(fluid_on_particle, fluid_acceleration, particle_acceleration,
 
     - Stress gradient (removed whenever the bead feels it): rho_f V_p Du/Dt is the force of the
       undisturbed fluid's pressure and viscous stresses on the bead. The interstitial momentum
-      equation (P3.1) already carries -grad p + div(tau) over the fluid volume, so in the
+      equation (§3.1) already carries -grad p + div(tau) over the fluid volume, so in the
       Anderson-Jackson "model A" form it is not an exchange term (Zhou et al. 2010, JFM
       661:482); feeding its reaction back counts it twice.
     - Added mass (removed by default): its reaction is physical, but explicit in time it closes
@@ -846,7 +839,7 @@ class CouplingWorkspace:
     force (``excluded``, the weights renormalise onto the layers above, like a wall): the inlet
     forcing overrides any force there and pins the interstitial velocity, so a bead's share
     there would be lost from the momentum balance and would cut the superficial inflow by
-    (1 - phi) (physics.md 7.2; measured 3 % with phi(k_in) = 0.03 at the screen)."""
+    (1 - phi) (docs/model.md §7.2; measured 3 % with phi(k_in) = 0.03 at the screen)."""
 
     def __init__(self, solid: np.ndarray, n_particles: int, periodic=(False, False, False),
                  dtype=np.float64, inlet_plane=-1):
@@ -875,6 +868,6 @@ class CouplingWorkspace:
                                "neighbours: a particle left the fluid domain")
 
     def deposit(self, volume: np.ndarray) -> None:
-        """Shift phi^n to phi^(n-1) and deposit the new phi^n (P3.6 step 1)."""
+        """Shift phi^n to phi^(n-1) and deposit the new phi^n (§3.6 step 1)."""
         self.phi_previous, self.phi = self.phi, self.phi_previous
         deposit_volume(self.nodes, self.weights, volume, self.phi)

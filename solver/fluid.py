@@ -1,6 +1,6 @@
 """LES lattice-Boltzmann fluid: the fused pull-stream + collide kernel and ``FluidSolver``.
 
-Model (physics.md 1.2-1.4, 2, 7.2, 7.3):
+Model (docs/model.md §1.2-1.4, 2, 7.2, 7.3):
 
 * populations ``f`` of shape (Q, nx, ny, nz), C-order, z contiguous, stored as their deviation
   f - w rho_0 from the fluid at rest (``FluidSolver.population_deviation``: float32 then keeps
@@ -11,14 +11,14 @@ Model (physics.md 1.2-1.4, 2, 7.2, 7.3):
   and one write of every population per step);
 * collision: regularized BGK (Latt & Chopard 2006) written with the lattice's fourth-moment
   constant lambda, Guo forcing with the first-order non-equilibrium term kept (momentum gain is
-  exactly F per step, physics.md 1.3 step 3), mass source S^m = f_phi f^eq(1, u) (physics.md 3.1);
+  exactly F per step, docs/model.md §1.3 step 3), mass source S^m = f_phi f^eq(1, u) (docs/model.md §3.1);
   default "hybrid": the second-order non-equilibrium is blended with the finite-difference
-  stress from the previous step's velocity (sigma = 0.99; physics.md 7.2), which removes the
+  stress from the previous step's velocity (sigma = 0.99; docs/model.md §7.2), which removes the
   grid-scale transverse noise the plain regularized scheme grows at tau_0 - 1/2 = 3e-5;
-* Smagorinsky LES with the local stress, tau_eff from the closed-form quadratic (physics.md 2);
-* inlet forcing plane F = 2 rho (u_in - u*) (physics.md 7.2), layer 0 closed by non-equilibrium
+* Smagorinsky LES with the local stress, tau_eff from the closed-form quadratic (docs/model.md §2);
+* inlet forcing plane F = 2 rho (u_in - u*) (docs/model.md §7.2), layer 0 closed by non-equilibrium
   extrapolation with the *bare* momentum of layer 1, outlet anchored at rho_0 by
-  non-equilibrium extrapolation (physics.md 7.3), or the paper's literal zero-gradient copies.
+  non-equilibrium extrapolation (docs/model.md §7.3), or the paper's literal zero-gradient copies.
 
 Performance layout: ``parallel=True`` over chunks of (i, j) columns, one chunk per thread; every
 column is processed in z blocks of ``BLOCK`` nodes through one thread-local scratch array of
@@ -69,6 +69,9 @@ R_NXX, R_NYY, R_NZZ, R_NXY, R_NXZ, R_NYZ, R_INV_RHO = range(R_FOUT, R_FOUT + 7)
  P_TAU0, P_SMAG, P_SIGMA, P_W0, P_WA, P_WD, P_RHO0, P_RAMP, P_RHO_OUT) = range(19)
 NPARAMS = 19
 
+#: Plain BGK (a verification operator) is refused below this relaxation time (docs/model.md §1).
+MIN_BGK_TAU = 0.55
+
 CLOSURE_EXTRAPOLATION = 0
 CLOSURE_ZERO_GRADIENT = 1
 
@@ -76,9 +79,7 @@ CLOSURE_ZERO_GRADIENT = 1
 # populations (1e-15 on the first step, chaotic 1e-7 in a bed after 0.3 s) when compiled fresh
 # and when loaded from numba's cache, so a run's result depended on whether the cache was warm;
 # with {"nsz", "arcp", "contract"} a 5e-17 difference still appeared at step 22 of the tiny bed.
-# Without fast-math, 60 coupled steps are bit-identical cold and warm (measured 2026-12-16).
-# Cost, benchmarks/lbm.py --quick, paper pipe, 2 runs each alternating: float64 2 threads
-# 8.5/8.8 against 9.8/9.5 MLUPS, float32 12.1/11.1 against 12.0/13.2 (about 5-10 %).
+# Without fast-math, coupled steps are bit-identical cold and warm; its cost: docs/performance.md.
 _FASTMATH = False
 
 
@@ -119,7 +120,7 @@ def _gather_one(f_src, solid, column_class, wall_u, has_wall_u, c, w, opp, q, i,
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _equilibrium_deviation(q, drho, ux, uy, uz, c, w, prm):
     """f_q^eq(rho, u) - w_q rho_0, with rho = rho_0 + drho: w [drho + rho (c.u/c_s^2
-    + ((c.u)^2 - c_s^2 u.u)/(2 lambda))] (physics.md 1.2), in the stored (shifted) form."""
+    + ((c.u)^2 - c_s^2 u.u)/(2 lambda))] (docs/model.md §1.2), in the stored (shifted) form."""
     cu = c[q, 0] * ux + c[q, 1] * uy + c[q, 2] * uz
     usq = ux * ux + uy * uy + uz * uz
     rho = prm[P_RHO0] + drho
@@ -128,7 +129,7 @@ def _equilibrium_deviation(q, drho, ux, uy, uz, c, w, prm):
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _forcing_stress(ux, uy, uz, fx, fy, fz, half):
-    """The symmetric (u F + F u)/2 of Guo's forcing term (physics.md 1.3), xx yy zz xy xz yz."""
+    """The symmetric (u F + F u)/2 of Guo's forcing term (docs/model.md §1.3), xx yy zz xy xz yz."""
     return (ux * fx, uy * fy, uz * fz, half * (ux * fy + uy * fx), half * (ux * fz + uz * fx),
             half * (uy * fz + uz * fy))
 
@@ -281,7 +282,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                 # their gather is skipped (the known ones are gathered as everywhere else)
                 inlet_here = has_inlet and k0 == 0 and not solid[i, j, 0]
                 outlet_here = has_outlet and k0 + n == nz and not solid[i, j, nz - 1]
-                # ---- gather: pull streaming with half-way bounce-back (physics.md 7.1)
+                # ---- gather: pull streaming with half-way bounce-back (docs/model.md §7.1)
                 for q in range(nq):
                     row = R_FIN + q + row_offset
                     cz = c[q, 2]
@@ -338,7 +339,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     if hi < n and not outlet_here:
                         s[row, n - 1] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
                                                     c, w, opp, q, i, j, k0 + n - 1, pflags, prm)
-                # ---- open ends (physics.md 7.2, 7.3), unknown populations of layers 0 and nz-1.
+                # ---- open ends (docs/model.md §7.2, 7.3), unknown populations of layers 0 and nz-1.
                 # The closures read the gathered populations of layers 1 and nz-2 from the
                 # scratch, where the block holds them untouched (the closures write only rows 0
                 # and n-1); a scalar gather of the 19 again took 20 % of the paper pipe's step
@@ -403,7 +404,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                         s[R_FLUID, kk] = fl_blk[kk]
                 if has_inlet and k0 <= k_in < k0 + n and not solid[i, j, k_in]:
                     s[R_GAIN, k_in - k0] = one
-                # ---- finite-difference strain of the previous velocity (hybrid, physics.md 7.2):
+                # ---- finite-difference strain of the previous velocity (hybrid, docs/model.md §7.2):
                 # central differences, one-sided next to solids and open ends, 0 between two solids
                 if hybrid:
                     blk = slice(k0, k0 + n)
@@ -514,7 +515,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                         s[R_SZZ, kk] = (cp * (uzc[kp] - uzc[k]) + cm * (uzc[k] - uzc[km])) * gz
                         s[R_SXZ, kk] += half * (cp * (uxc[kp] - uxc[k]) + cm * (uxc[k] - uxc[km])) * gz
                         s[R_SYZ, kk] += half * (cp * (uyc[kp] - uyc[k]) + cm * (uyc[k] - uyc[km])) * gz
-                # ---- collision (physics.md 1.3, 1.4, 2, 7.2): scratch only, vectorizes over kk.
+                # ---- collision (docs/model.md §1.3, 1.4, 2, 7.2): scratch only, vectorizes over kk.
                 # Three loops, handing values on through scratch rows whose inputs are spent: in
                 # one loop of 434 instructions per 4 nodes (AVX2) the core could not overlap an
                 # iteration's chain of divisions and roots with the next iteration; split, the
@@ -561,7 +562,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     pxy = (f7 + f8) - (f9 + f10)
                     pxz = (f11 + f12) - (f13 + f14)
                     pyz = (f15 + f16) - (f17 + f18)
-                    # total force: the inlet plane overrides it with 2 rho (u_in - u*) (physics.md 7.2)
+                    # total force: the inlet plane overrides it with 2 rho (u_in - u*) (docs/model.md §7.2)
                     g = s[R_GAIN, kk]
                     keep = one - g
                     fx = keep * s[R_FX, kk] - g * two * jx
@@ -572,7 +573,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     uy = (jy + half * fy) * inv_rho
                     uz = (jz + half * fz) * inv_rho
                     usq = ux * ux + uy * uy + uz * uz
-                    # raw non-equilibrium second moment against f^eq(rho, u) (physics.md 1.2, 1.3);
+                    # raw non-equilibrium second moment against f^eq(rho, u) (docs/model.md §1.2, 1.3);
                     # iso is the isotropic part of Pi^eq less the stored rho_0 c_s^2
                     iso = drho * cs2 + rho * eq_iso * usq
                     nxx = pxx - iso - rho * ux * ux
@@ -602,7 +603,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     inv_rho = s[R_INV_RHO, kk]
                     nxx, nyy, nzz, nxy, nxz, nyz = _symmetric_tensor_rows(s, R_NXX, kk)
                     hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
-                    # Smagorinsky from the forcing-corrected stress (physics.md 2)
+                    # Smagorinsky from the forcing-corrected stress (docs/model.md §2)
                     qxx = nxx + hxx
                     qyy = nyy + hyy
                     qzz = nzz + hzz
@@ -613,7 +614,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                                            + two * (qxy * qxy + qxz * qxz + qyz * qyz)))
                     tau = half * (tau0 + np.sqrt(tau0sq + smag * qnorm * inv_rho))
                     om = one / tau
-                    # hybrid blend with the finite-difference stress (physics.md 7.2; kappa, not
+                    # hybrid blend with the finite-difference stress (docs/model.md §7.2; kappa, not
                     # c_s^2, so that FCHC18 gets -2 rho nu S as well); sigma = 1 switches it off
                     cfd = -two * rho * kappa * tau * one_m_sigma
                     mxx = sigma * nxx + cfd * s[R_SXX, kk] - one_m_sigma * hxx
@@ -640,7 +641,7 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                     hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
                     # f* = f^eq + (1 - om) f^neq,reg + S^F + S^m, all of the form
                     # w_q [p0 + c.p1 + c c : p2]; the first-order terms combine to (rho u + F/2)
-                    # plus f_phi u, i.e. the momentum gain is exactly F (physics.md 1.3 step 3)
+                    # plus f_phi u, i.e. the momentum gain is exactly F (docs/model.md §1.3 step 3)
                     a = one - om
                     b = one - half * om
                     rp = rho + s[R_PHI, kk]
@@ -795,14 +796,14 @@ class FluidSolver:
     solid_mask : (nx, ny, nz) bool array, True on solid (bounce-back) nodes.
     viscosity : molecular kinematic viscosity nu_0 (> 0, i.e. tau_0 > 1/2).
     lattice : "D3Q19" (default) or "FCHC18", or a ``solver.lattice.Lattice``.
-    collision : "hybrid" (default, physics.md 7.2), "regularized" or "bgk" (verification only,
+    collision : "hybrid" (default, docs/model.md §7.2), "regularized" or "bgk" (verification only,
         tau_0 >= 0.55).
     smagorinsky_constant : C_S (0.1 default; 0 switches LES off). Delta = 1.
     hybrid_sigma : weight of the kinetic Pi^neq in the hybrid blend (0.99).
     periodic : (px, py, pz) or one bool. A non-periodic axis without an open end is closed by
         bounce-back just outside the grid.
     inlet, outlet : ``solver.boundaries.InletForcing`` / ``Outlet`` (z must then be non-periodic).
-    density : reference density rho_0 (8, physics.md 1.2) for the initial state and walls.
+    density : reference density rho_0 (8, docs/model.md §1.2) for the initial state and walls.
     initial_velocity : (3, nx, ny, nz) or None (rest); the state starts at f^eq(rho_0, u).
     wall_velocity : (3, nx, ny) velocity of the solid nodes of each column (moving walls), or None.
     dtype : np.float64 (default) or np.float32.
@@ -833,8 +834,8 @@ class FluidSolver:
                 f"viscosity: got {viscosity!r}, which gives tau = {lat.tau_from_viscosity(viscosity)!r}; "
                 "need viscosity > 0, i.e. tau > 1/2")
         tau0 = lat.tau_from_viscosity(viscosity)
-        if collision == "bgk" and tau0 < 0.55:
-            raise ValueError(f"collision: 'bgk' needs tau >= 0.55 (verification only, physics.md 1.3); "
+        if collision == "bgk" and tau0 < MIN_BGK_TAU:
+            raise ValueError(f"collision: 'bgk' needs tau >= {MIN_BGK_TAU} (verification only, docs/model.md §1.3); "
                              f"viscosity {viscosity!r} gives tau = {tau0!r}")
         smagorinsky_constant = float(smagorinsky_constant)
         if smagorinsky_constant < 0.0:
@@ -923,7 +924,7 @@ class FluidSolver:
         prm[P_EQ_ISO] = 0.5 - lat.cs2 ** 2 / (2.0 * lat.lam)  # velocity-dependent pressure (1.2)
         prm[P_KAPPA] = lat.kappa
         prm[P_TAU0] = tau0
-        prm[P_SMAG] = 2.0 * smagorinsky_constant ** 2 / lat.kappa ** 2  # = 18 C_S^2 (physics.md 2)
+        prm[P_SMAG] = 2.0 * smagorinsky_constant ** 2 / lat.kappa ** 2  # = 18 C_S^2 (docs/model.md §2)
         prm[P_SIGMA] = self.hybrid_sigma
         prm[P_W0], prm[P_WA], prm[P_WD] = lat.weight_rest, lat.weight_axis, lat.weight_diagonal
         prm[P_RHO0] = self.reference_density

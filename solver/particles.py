@@ -1,7 +1,7 @@
-"""Particle state, parameters and the DEM sub-stepping integrator (physics.md 4, 5, 6).
+"""Particle state, parameters and the DEM sub-stepping integrator (docs/model.md §4, 5, 6).
 
 ``advance_particles`` runs N_sub DEM sub-steps over one fluid step (dt = 1) with the fluid forces
-frozen and the contacts recomputed every sub-step (physics.md 3.6 step 6):
+frozen and the contacts recomputed every sub-step (docs/model.md §3.6 step 6):
 
     per sub-step (dt_s = 1/N_sub), kick-drift-kick velocity Verlet for x and v (the closing
     half-kick of one sub-step and the opening half-kick of the next are fused into one pass):
@@ -11,9 +11,9 @@ frozen and the contacts recomputed every sub-step (physics.md 3.6 step 6):
         v <- v + dt_s/2 (F_ext + F_c)/m
         omega <- omega + dt_s (T_ext + T_c)/I    (explicit)
 
-m is the virtual mass m* = (rho_p + C_M rho_f) V_p of eq. 7's left-hand side (physics.md 6 [D]),
-or the dry mass rho_p V_p with ``mass_model="dry"`` (verification tests of section 10.15-16).
-I = (2/5) rho_p V_p r_p^2 in both cases: there is no added rotational inertia (physics.md 5).
+m is the virtual mass m* = (rho_p + C_M rho_f) V_p of eq. 7's left-hand side (docs/model.md §6),
+or the dry mass rho_p V_p with ``mass_model="dry"`` (verification tests of §10, tests 15-16).
+I = (2/5) rho_p V_p r_p^2 in both cases: there is no added rotational inertia (docs/model.md §5).
 
 The Python function only sequences jitted kernels; the kernels of this module call no jitted
 function of another module (numba issue 1833, cache staleness).
@@ -34,14 +34,14 @@ from .forces import DRAG_FORM_CODES
 
 logger = logging.getLogger(__name__)
 
-# physics.md 6: a contact must be resolved by at least 10 sub-steps (error). Below 20 single
+# docs/model.md §6: a contact must be resolved by at least 10 sub-steps (error). Below 20 single
 # collisions miss the restitution by up to 1 % (tests/test_contacts_head_on_restitution.py:
 # 0.964-0.980 at 13 sub-steps, 0.9683-0.9736 at 26; the mean stays 0.970), hence the warning.
 MIN_STEPS_PER_CONTACT = 10
 WARN_STEPS_PER_CONTACT = 20
-# physics.md 6: overlaps above 5 % of the radius are logged.
+# docs/model.md §6: overlaps above 5 % of the radius are logged.
 OVERLAP_WARNING_RATIO = 0.05
-# Van der Hoef et al. (2006) tangential parameters [D]: k_t = 2/7 k_n, eta_t = 2/7 eta_n.
+# Van der Hoef et al. (2006) tangential parameters: k_t = 2/7 k_n, eta_t = 2/7 eta_n.
 TANGENTIAL_RATIO = 2.0 / 7.0
 
 
@@ -54,23 +54,17 @@ def _positive(name, value):
 class ParticleParameters:
     """Monodisperse bead properties and model switches, in lattice units (dx = dt = 1).
 
-    Defaults are the paper's case (physics.md 8, Table 1). Switches turn single forces off so
+    Defaults are the paper's case (docs/model.md §8, Table 1). Switches turn single forces off so
     their effect can be studied: drag, shear_lift (Saffman-Mei), rotation_lift (Oesterle-Bui
     Dinh), added_mass (C_M terms, also in the virtual mass), stress_gradient (the rho_f Du/Dt
     term), gravity (the (1 - phi)(rho_p - rho_f) g term), rotational_drag (eq. 8 torque).
-    drag_form: "DF" (default), "paper" or "mixed" (physics.md 4.1).
+    drag_form: "DF" (default), "paper" or "mixed" (docs/model.md §4.1).
     mass_model: "virtual" (m* = (rho_p + C_M rho_f) V_p in the DEM equation and in m_eff) or
     "dry" (rho_p V_p; for collision verification without fluid).
     neighbour_skin: Verlet-list skin (lattice units); the list of pairs closer than 2 r_p + skin
     is rebuilt from a cell list whenever a bead has moved skin/2 (a numerical choice only: the
-    contacts found do not depend on it). 0.2: measured on the campaign's own beds (the beds
-    of four runs' checkpoints, skins alternated step by step in one process, 80-100 steps, 1
-    thread, 2026-12-17), DEM phase per step with its list builds, 0.2 against 0.15: 6 cm/s at
-    5.3 s 11.36 against 11.54 ms, 8 cm/s at 0.86 s 10.29 against 10.40, 9.45 cm/s at 5.2 s
-    10.65 against 11.03, 22 cm/s at 2.29 s 7.76 against 8.11; 0.25 and 0.3 gained nothing
-    more at 22 cm/s (7.74, 7.70) and lost in the denser beds.
-    (It loses about 0.2 ms against 0.15 in the freshly packed bed at rest, which no run of
-    the campaign stays in; docs/performance.md.)
+    contacts found do not depend on it). 0.2 is the fastest of 0.15-0.3 on the campaign's
+    beds (docs/performance.md).
     """
 
     radius: float = 0.258
@@ -140,7 +134,7 @@ class ParticleParameters:
 
     @property
     def moment_of_inertia(self):
-        """I = (2/5) m_p r_p^2 with the dry mass (no added rotational inertia, physics.md 5)."""
+        """I = (2/5) m_p r_p^2 with the dry mass (no added rotational inertia, docs/model.md §5)."""
         return 0.4 * self.dry_mass * self.radius**2
 
     @property
@@ -157,7 +151,7 @@ class ParticleParameters:
 
     @property
     def tangential_damping_pair(self):
-        # m_t = 2/7 m_eff and k_t = 2/7 k_n with e_t = e give eta_t = 2/7 eta_n (physics.md 6)
+        # m_t = 2/7 m_eff and k_t = 2/7 k_n with e_t = e give eta_t = 2/7 eta_n (docs/model.md §6)
         return TANGENTIAL_RATIO * self.normal_damping_pair
 
     @property
@@ -166,7 +160,7 @@ class ParticleParameters:
 
     @property
     def contact_time_pair(self):
-        """Particle-particle contact time in fluid steps (11.8 dry, 12.9 virtual; physics.md 6)."""
+        """Particle-particle contact time in fluid steps (11.8 dry, 12.9 virtual; docs/model.md §6)."""
         return contacts.contact_time(0.5 * self.dem_mass, self.normal_stiffness, self.normal_damping_pair)
 
     @property
@@ -176,7 +170,7 @@ class ParticleParameters:
 
 
 def check_contact_resolution(params, n_sub):
-    """ValueError if a contact lasts fewer than 10 sub-steps, a warning under 20 (physics.md 6)."""
+    """ValueError if a contact lasts fewer than 10 sub-steps, a warning under 20 (docs/model.md §6)."""
     if not (isinstance(n_sub, (int, np.integer)) and n_sub >= 1):
         raise ValueError(f"dem_substeps must be an integer >= 1, got {n_sub!r}")
     steps = params.contact_time_pair * n_sub
@@ -198,7 +192,7 @@ class ParticleState:
 
     position, velocity, angular_velocity: (N, 3).
     previous_acceleration: (N, 3) dv/dt over the last fluid step (for the added-mass reaction in
-    F_h, physics.md 3.4).
+    F_h, docs/model.md §3.4).
     contact_force, contact_torque: (N, 3) from the last contact evaluation.
     history_start (N,) int64, contact_history_count (N,) int8, contact_partner (M,) int64 and
     contact_spring (M, 3): the tangential history, compact: bead i's contacts are the
@@ -291,25 +285,6 @@ class ParticleState:
             self.contact_spring, new_index, self.contact_partner.shape[0])
         self.neighbour_cutoff = -1.0  # the list holds old labels: rebuild it
 
-    def adopt_loaded_contacts(self):
-        """Bring a neighbour list and contact history loaded from a checkpoint to the current
-        format, order-preserving, and rebuild the list's transpose. Earlier formats: before
-        2026-12-17 every pair was held twice (in both beads' list and history rows, springs
-        exactly negated): the lower index's copy is kept; until the third session of that day
-        the history had 16 fixed slots per bead: it is made compact. A no-op on the current
-        format."""
-        self.neighbour_offsets, self.neighbours = contacts.upper_half_list(
-            self.neighbour_offsets, self.neighbours)
-        if self.contact_partner.ndim == 2:  # fixed slots per bead
-            contacts.drop_lower_partners(self.contact_partner, self.contact_spring,
-                                           self.contact_history_count)
-            self.history_start, self.contact_partner, self.contact_spring = \
-                contacts.history_from_slots(self.contact_partner, self.contact_spring,
-                                              self.contact_history_count,
-                                              _history_capacity(self))
-        self.reverse_offsets, self.reverse_entries = contacts.reverse_neighbour_list(
-            self.neighbour_offsets, self.neighbours)
-
     def contact_history(self, i):
         """(partner ids, springs (k, 3)) of bead i's contacts in the history (copies)."""
         first, used = self.history_start[i], self.contact_history_count[i]
@@ -381,7 +356,7 @@ def half_kick_and_spin(
     velocity, angular_velocity, external_force, contact_force, external_torque, contact_torque,
     inverse_mass, inverse_inertia, dt, velocity_change,
 ):
-    """v += dt/2 (F_ext + F_c)/m; omega += dt (T_ext + T_c)/I (explicit, physics.md 6). The last
+    """v += dt/2 (F_ext + F_c)/m; omega += dt (T_ext + T_c)/I (explicit, docs/model.md §6). The last
     pass of a fluid step: velocity_change holds v at the step's start (``half_kick_and_drift``)
     and receives v_end - v_start."""
     for i in prange(velocity.shape[0]):
@@ -525,7 +500,7 @@ def advance_particles(state, params, walls, external_force, external_torque=None
         overflow += int(chunk_diagnostics[:, 1].sum())
     n_contacts = int(chunk_diagnostics[:, 2].sum())
     ratio = deepest / params.radius
-    # physics.md 6: log overlaps above 5 % of r_p; once per state, then only when the record
+    # docs/model.md §6: log overlaps above 5 % of r_p; once per state, then only when the record
     # grows by a further 20 %, so a statically loaded bed does not flood the log
     if ratio > max(OVERLAP_WARNING_RATIO, 1.2 * state.overlap_warned_at):
         logger.warning("particle overlap reached %.3g of the radius (> %.2g)", ratio, OVERLAP_WARNING_RATIO)

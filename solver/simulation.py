@@ -1,7 +1,7 @@
-"""The fluidized bed: four-way coupled LES-LBM + DEM time loop (physics.md 3.6) and its runner.
+"""The fluidized bed: four-way coupled LES-LBM + DEM time loop (docs/model.md §3.6) and its runner.
 
 ``FluidizedBed`` owns the state (fluid, particles, coupling fields) and advances it one fluid
-step at a time in the order of physics.md 3.6:
+step at a time in the order of docs/model.md §3.6:
 
   (1) deposit phi^n from x_p^n; (2) f_phi; (3) interpolate u, curl u, Du/Dt, phi to the particles
   and evaluate the fluid forces; (4) assemble the fluid force field (back-coupling; the inlet plane
@@ -35,13 +35,12 @@ from .runlock import OutputLock
 
 logger = logging.getLogger(__name__)
 
-# config drag-form names -> the particle module's codes (physics.md 4.1)
+# config drag-form names -> the particle module's codes (docs/model.md §4.1)
 DRAG_FORMS = {"superficial": "DF", "paper": "paper", "mixed": "mixed"}
 
-# watchdog limits (physics.md 2 guards; issue 4/7)
+# watchdog limits (docs/model.md §2 guards; issue 4/7)
 DENSITY_BAND = 0.02
 MACH_LIMIT = 0.1
-OVERLAP_WARNING = 0.05
 
 
 class SimulationUnstable(RuntimeError):
@@ -75,7 +74,7 @@ class FluidizedBed:
         self.geometry = geometry
         self.lattice_cs2 = p.cs2
         inlet = boundaries.InletForcing.for_pipe(geometry, p.superficial_velocity,
-                                                 ramp_steps=p.ramp_steps, cs2=p.cs2)
+                                                 ramp_steps=p.ramp_steps, lattice=p.lattice)
         outlet = boundaries.Outlet(closure=p.outlet, density=p.rho_f)
         self.fluid = FluidSolver(geometry.solid_mask, p.nu, lattice=p.lattice,
                                  collision=p.collision, smagorinsky_constant=p.smagorinsky_constant,
@@ -137,7 +136,7 @@ class FluidizedBed:
 
     # ------------------------------------------------------------------ one fluid step
     def step(self):
-        """One fluid step, phase by phase in the order of physics.md 3.6."""
+        """One fluid step, phase by phase in the order of docs/model.md §3.6."""
         for _, phase in self.phases():
             phase()
         self.step_index += 1
@@ -177,7 +176,7 @@ class FluidizedBed:
         self.volume = np.ascontiguousarray(self.volume[order])
 
     def _mass_source(self):
-        # (2) f_phi = rho/(1-phi) D phi/Dt (P3.1, corrected sign)
+        # (2) f_phi = rho/(1-phi) D phi/Dt (§3.1, corrected sign)
         fl, cp = self.fluid, self.coupling
         coupling.volume_mass_source(cp.phi, cp.phi_previous, fl.velocity, fl.density, cp.solid,
                                     cp.periodic, cp.inlet_plane, fl.mass_source,
@@ -200,7 +199,7 @@ class FluidizedBed:
                                                      cp.node_fields, weight, *self.active_layers)
 
     def _interpolate(self):
-        # (3b) fluid quantities at the particle centres, same weights as the deposit (P3.5)
+        # (3b) fluid quantities at the particle centres, same weights as the deposit (§3.5)
         cp = self.coupling
         # the beads see the mean of the last two fluid velocities. At the staircase wall of the
         # paper's bed (phi ~ 0.6 at a node) the LB velocity carried a period-2 oscillation in
@@ -213,10 +212,10 @@ class FluidizedBed:
         coupling.interpolate_coupling_fields(
             cp.node_fields, cp.nodes, cp.weights, self.volume, self.params.exclude_self_volume,
             self.u_p, self.vorticity_p, self.material_acceleration_p, self.phi_p,
-            self.self_phi_p, self.mixture_phi_p)  # P3.2 switch: a bead does not hinder itself
+            self.self_phi_p, self.mixture_phi_p)  # §3.2 switch: a bead does not hinder itself
 
     def _forces(self):
-        # (3c) the fluid forces and torques on the particles (P4, P5)
+        # (3c) the fluid forces and torques on the particles (§4, §5)
         forces.fluid_particle_forces(self.particles, self.particle_parameters, self.u_p,
                                      self.vorticity_p, self.material_acceleration_p, self.phi_p,
                                      out=self.forces_out, mixture_solids_fraction=self.mixture_phi_p)
@@ -271,7 +270,7 @@ class FluidizedBed:
         return {
             "step_index": np.array(self.step_index),
             "fluid_time_step": np.array(fl.time_step),
-            # the stored f - w rho_0 itself (older checkpoints hold f as "fluid_f")
+            # the stored f - w rho_0 itself
             "fluid_f_deviation": fl.population_deviation, "fluid_u": fl._u[fl._current],
             "fluid_u_other": fl.previous_velocity, "fluid_density": fl.density,
             "fluid_eddy_viscosity": fl.eddy_viscosity,
@@ -288,46 +287,29 @@ class FluidizedBed:
         }
 
     def load_state_arrays(self, s):
+        """Restore the state of :meth:`state_arrays` (a checkpoint of the current format:
+        solver.checkpoint refuses any other before this is reached)."""
         fl, st, cp = self.fluid, self.particles, self.coupling
         self.step_index = int(s["step_index"])
         fl.time_step = int(s["fluid_time_step"])
-        if "fluid_f_deviation" in s:
-            fl.population_deviation[...] = s["fluid_f_deviation"]
-        else:  # a checkpoint written before 2026-12-17 (fifth session) holds f itself
-            fl.set_populations(s["fluid_f"])
+        fl.population_deviation[...] = s["fluid_f_deviation"]
         fl._u[fl._current][...] = s["fluid_u"]
         fl.previous_velocity[...] = s["fluid_u_other"]
         fl.density[...] = s["fluid_density"]
         fl.eddy_viscosity[...] = s["fluid_eddy_viscosity"]
-        if "fluid_mass_source" in s:
-            fl.mass_source[...] = s["fluid_mass_source"]
-        else:  # a checkpoint written before 2026-12-16: resumes, not bit-identically
-            logger.warning("checkpoint has no fluid mass source (older format): resuming with "
-                           "zero, so the run is not bit-identical to an uninterrupted one")
-            fl.mass_source[...] = 0.0
+        fl.mass_source[...] = s["fluid_mass_source"]
         for key, value in s.items():
             if key.startswith("particle_"):
                 name = key[len("particle_"):]
-                if name in _REMOVED_PARTICLE_ARRAYS:
-                    continue
                 current = getattr(st, name)
                 if isinstance(current, np.ndarray):
                     setattr(st, name, np.array(value, dtype=current.dtype))
                 else:
                     setattr(st, name, type(current)(value))
-        if "particle_contact_history_count" not in s:
-            # a checkpoint written before 2026-12-17: its history rows end at the first -1
-            st.contact_history_count = contacts.history_count_from_terminated_rows(st.contact_partner)
-        # earlier formats of the list and history (ParticleState.adopt_loaded_contacts)
-        st.adopt_loaded_contacts()
         cp.phi[...] = s["phi"]
         cp.phi_previous[...] = s["phi_previous"]
         cp.material_acceleration_filtered[...] = s["material_acceleration_filtered"]
-        # without the last step's bead layers (checkpoints before 2026-12-17, fourth session)
-        # the next step's passes cover the whole column
-        nz = cp.phi.shape[2]
-        self._bead_layers = (tuple(int(k) for k in s["bead_layers"]) if "bead_layers" in s
-                             else (-nz, 2 * nz))
+        self._bead_layers = tuple(int(k) for k in s["bead_layers"])
         cp.update_weights(st.position)
 
 
@@ -336,17 +318,10 @@ class FluidizedBed:
 # to cross them
 COUPLING_LAYER_MARGIN = 8
 
-# per-particle arrays that checkpoints written before 2026-12-17 still hold: contact
-# diagnostics (the contact kernel now reduces them per thread chunk) and the second history
-# buffer (the history is now rewritten in place)
-_REMOVED_PARTICLE_ARRAYS = ("_max_overlap", "_slot_overflow", "_contact_count",
-                            "_partner_scratch", "_spring_scratch", "_count_scratch")
-
-
 # ---------------------------------------------------------------------- watchdog
 @dataclass
 class Watchdog:
-    """Checks the state every ``interval`` steps (physics.md 2 guards, issue 7).
+    """Checks the state every ``interval`` steps (docs/model.md §2 guards, issue 7).
 
     Fatal: NaN/inf, density outside rho_0 (1 +- 2 %), Mach above 0.1, a particle outside the
     walls. Counted warnings: overlap above 5 % of r_p, phi clipped, contact-slot overflow."""
@@ -362,7 +337,7 @@ class Watchdog:
 
     def note_step(self, bed: FluidizedBed):
         last = bed.last
-        if last.max_overlap_ratio > OVERLAP_WARNING:
+        if last.max_overlap_ratio > particles.OVERLAP_WARNING_RATIO:
             self.warnings["overlap_above_5_percent"] += 1
         if last.clipped_particles:
             self.warnings["solids_fraction_clipped"] += 1

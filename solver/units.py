@@ -1,11 +1,11 @@
-"""SI <-> lattice conversion: the one place where units change (physics.md 8).
+"""SI <-> lattice conversion: the one place where units change (docs/model.md §8).
 
-Bases (physics.md 8): dx = r_p / particle_radius_cells, dt = numerics.time_step, and the
+Bases (docs/model.md §8): dx = r_p / particle_radius_cells, dt = numerics.time_step, and the
 lattice fluid density rho_f = 8 (a convention of Derksen's codes; every force scales with
 rho, so results do not depend on it). Hence the mass unit M = rho_f[SI] dx^3 / 8, and
 
 =============  =======================  ==========================
-quantity       lattice -> SI factor     paper case (physics.md 8)
+quantity       lattice -> SI factor     paper case (docs/model.md §8)
 =============  =======================  ==========================
 length         dx                       3.876 mm
 time           dt                       150 us
@@ -21,7 +21,7 @@ viscosity      dx^2 / dt                0.1002 m2/s
 
 :func:`lattice_parameters` turns a validated :class:`solver.config.Config` into a frozen
 :class:`LatticeParameters`; ``to_si_*`` / ``to_lattice_*`` convert values (scalars or
-arrays) for the I/O layer. The pipe cross-section rule (physics.md 7.1) and the inlet
+arrays) for the I/O layer. The pipe cross-section rule (docs/model.md §7.1) and the inlet
 profile factors (7.2) live here too, because the grid size and the inlet Mach number are
 needed to validate a config before any compute. Nothing here imports numba.
 """
@@ -30,32 +30,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from .boundaries import MAX_INLET_MACH, inlet_profile, section_fluid_mask, section_size
+from .contacts import contact_time, normal_damping
+from .errors import ConfigError
+from .fluid import MIN_BGK_TAU
+from .lattice import get_lattice
 from .particles import MIN_STEPS_PER_CONTACT
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .config import Config
 
 __all__ = [
     "LATTICE_FLUID_DENSITY",
-    "SOUND_SPEED_SQUARED",
     "ADDED_MASS_COEFFICIENT",
     "INLET_PLANE",
-    "MAX_INLET_MACH",
-    "MIN_SUBSTEPS_PER_CONTACT",
     "MAX_PACKING_FRACTION",
     "LatticeParameters",
     "lattice_parameters",
     "check_lattice_limits",
     "grid_spacing",
-    "pipe_cross_section_size",
-    "pipe_fluid_mask",
-    "inlet_profile_factors",
-    "contact_damping",
-    "contact_time",
     "to_si_length",
     "to_si_time",
     "to_si_velocity",
@@ -79,21 +73,12 @@ __all__ = [
     "to_lattice_stiffness",
 ]
 
-#: Lattice fluid density rho_f (physics.md 1.2, Derksen's convention).
+#: Lattice fluid density rho_f (docs/model.md §1.2, Derksen's convention).
 LATTICE_FLUID_DENSITY = 8.0
-#: Lattice speed of sound squared c_s^2 per velocity set (physics.md 1.1).
-SOUND_SPEED_SQUARED = {"D3Q19": 1.0 / 3.0, "FCHC18": 1.0 / 2.0}
-#: Added-mass coefficient C_M of eq. 7 (physics.md 4).
+#: Added-mass coefficient C_M of eq. 7 (docs/model.md §4).
 ADDED_MASS_COEFFICIENT = 0.5
-#: Index of the inlet forcing plane k_in (physics.md 7.2).
+#: Index of the inlet forcing plane k_in (docs/model.md §7.2).
 INLET_PLANE = 1
-#: Largest allowed lattice Mach number of the inlet peak velocity u_0 (physics.md 2, 10.18).
-MAX_INLET_MACH = 0.1
-#: A contact must be resolved by at least this many DEM sub-steps (physics.md 6); the limit
-#: is the integrator's, kept in solver.particles with its warning threshold.
-MIN_SUBSTEPS_PER_CONTACT = MIN_STEPS_PER_CONTACT
-#: Plain BGK is only allowed from this relaxation time on (physics.md 1.3).
-MIN_BGK_TAU = 0.55
 #: Largest solids volume fraction the beads may occupy in the pipe volume above the inlet.
 MAX_PACKING_FRACTION = 0.64
 #: Limits on the grid (memory; a cross-section must have an interior).
@@ -104,63 +89,10 @@ MAX_NODES = 10**9
 
 
 # --------------------------------------------------------------------------------------
-# Geometry (physics.md 7.1, 7.2, 7.4)
+# Geometry (docs/model.md §7.1, 7.2, 7.4)
 def grid_spacing(particle_radius: float, particle_radius_cells: float) -> float:
-    """dx [m] = r_p / (r_p in cells) (physics.md 8)."""
+    """dx [m] = r_p / (r_p in cells) (docs/model.md §8)."""
     return particle_radius / particle_radius_cells
-
-
-def pipe_cross_section_size(diameter_cells: float) -> int:
-    """Smallest even n such that the n x n cross-section has an all-solid border ring.
-
-    A node (i, j) is fluid if its distance from the axis ((n-1)/2, (n-1)/2) is < D/2
-    (physics.md 7.1). The border node nearest the axis lies at sqrt(c^2 + 1/4) with
-    c = (n-1)/2, so n is the smallest even number with c^2 + 1/4 >= (D/2)^2.
-    For D = 26.21 cells this gives 28 (axis at 13.5, 540 fluid nodes).
-    """
-    radius_sq = (0.5 * diameter_cells) ** 2
-    n = max(2, 2 * int(math.floor(diameter_cells / 2.0)))
-    while ((n - 1) / 2.0) ** 2 + 0.25 < radius_sq:
-        n += 2
-    return n
-
-
-def pipe_fluid_mask(n: int, diameter_cells: float) -> np.ndarray:
-    """Boolean (n, n) mask of the fluid nodes of the staircase section (physics.md 7.1)."""
-    c = (n - 1) / 2.0
-    i = np.arange(n, dtype=np.float64) - c
-    dist_sq = i[:, None] ** 2 + i[None, :] ** 2
-    return dist_sq < (0.5 * diameter_cells) ** 2
-
-
-def inlet_profile_factors(mask: np.ndarray) -> np.ndarray:
-    """Inlet profile factor per node: (1/8) x (fluid nodes among the 8 in-plane neighbours).
-
-    u_in = u_0 e_z times this factor on fluid nodes, 0 on solid nodes (paper eq. 9 and the
-    text after it; physics.md 7.2). For the 540-node section, mean over fluid = 0.9417.
-    """
-    padded = np.pad(mask.astype(np.float64), 1)
-    n0, n1 = mask.shape
-    total = np.zeros(mask.shape)
-    for di in (-1, 0, 1):
-        for dj in (-1, 0, 1):
-            if di or dj:
-                total += padded[1 + di : 1 + di + n0, 1 + dj : 1 + dj + n1]
-    return np.where(mask, total / 8.0, 0.0)
-
-
-# --------------------------------------------------------------------------------------
-# Contacts (physics.md 6)
-def contact_damping(stiffness: float, restitution: float, effective_mass: float) -> float:
-    """eta_n = -2 ln(e) sqrt(m_eff k_n) / sqrt(pi^2 + ln^2 e) (Van der Hoef et al. 2006)."""
-    log_e = math.log(restitution)
-    return -2.0 * log_e * math.sqrt(effective_mass * stiffness) / math.sqrt(math.pi**2 + log_e**2)
-
-
-def contact_time(stiffness: float, restitution: float, effective_mass: float) -> float:
-    """t_c = pi / sqrt(k_n/m_eff - (eta_n/(2 m_eff))^2), same time unit as sqrt(m/k)."""
-    eta = contact_damping(stiffness, restitution, effective_mass)
-    return math.pi / math.sqrt(stiffness / effective_mass - (eta / (2.0 * effective_mass)) ** 2)
 
 
 # --------------------------------------------------------------------------------------
@@ -171,7 +103,7 @@ class LatticeParameters:
     Unit bases (SI): ``dx`` [m], ``dt`` [s], ``mass_unit`` [kg]; derived ``velocity_unit``
     [m/s], ``force_unit`` [N], ``pressure_unit`` [Pa], ``density_unit`` [kg/m3].
 
-    Grid (physics.md 7): ``nx = ny`` cross-section size, ``nz`` layers,
+    Grid (docs/model.md §7): ``nx = ny`` cross-section size, ``nz`` layers,
     ``pipe_diameter_cells`` = D/dx, ``pipe_axis`` = ((nx-1)/2, (ny-1)/2) (node corner),
     ``fluid_node_count`` per cross-section, ``wall_radius`` R_w = sqrt(count/pi) (the
     area-equivalent cylinder the particles see, 13.11), ``inlet_plane`` k_in = 1,
@@ -286,10 +218,8 @@ def _steps(seconds: float, dt: float) -> int:
     return int(math.floor(seconds / dt + 0.5))
 
 
-def _grid(cfg: "Config") -> tuple[float, float, int, int]:
+def _grid(cfg: Any) -> tuple[float, float, int, int]:
     """dx, D in cells, n (cross-section) and nz, with the grid limits checked."""
-    from .config import ConfigError
-
     dx = grid_spacing(cfg.particles.radius, cfg.numerics.particle_radius_cells)
     diameter_cells = cfg.pipe.diameter / dx
     if not MIN_PIPE_DIAMETER_CELLS <= diameter_cells <= MAX_PIPE_DIAMETER_CELLS:
@@ -312,7 +242,7 @@ def _grid(cfg: "Config") -> tuple[float, float, int, int]:
             f"(dx = particles.radius / numerics.particle_radius_cells = {dx:.6g} m); "
             f"must be >= {MIN_LAYERS} layers ({MIN_LAYERS * dx:.6g} m)"
         )
-    n = pipe_cross_section_size(diameter_cells)
+    n = section_size(diameter_cells)
     if n * n * nz > MAX_NODES:
         raise ConfigError(
             f"pipe.height = {cfg.pipe.height:.6g}: grid {n} x {n} x {nz} has {n * n * nz:.3g} "
@@ -321,16 +251,15 @@ def _grid(cfg: "Config") -> tuple[float, float, int, int]:
     return dx, diameter_cells, n, nz
 
 
-def lattice_parameters(cfg: "Config") -> LatticeParameters:
+def lattice_parameters(cfg: Any) -> LatticeParameters:
     """Convert a validated SI :class:`~solver.config.Config` to :class:`LatticeParameters`."""
     dx, diameter_cells, n, nz = _grid(cfg)
     dt = cfg.numerics.time_step
     mass_unit = cfg.fluid.density * dx**3 / LATTICE_FLUID_DENSITY
-    mask = pipe_fluid_mask(n, diameter_cells)
-    fluid_nodes = int(mask.sum())
-    profile = inlet_profile_factors(mask)
-    profile_mean = float(profile[mask].mean())
-    cs2 = SOUND_SPEED_SQUARED[cfg.numerics.lattice]
+    fluid_nodes = int(section_fluid_mask(n, diameter_cells).sum())
+    _, profile_mean = inlet_profile(section_fluid_mask(n, diameter_cells))
+    lattice = get_lattice(cfg.numerics.lattice)
+    cs2 = lattice.cs2
     nu = cfg.fluid.kinematic_viscosity * dt / dx**2
     U = cfg.inlet.superficial_velocity * dt / dx
     u0 = U / profile_mean
@@ -364,7 +293,7 @@ def lattice_parameters(cfg: "Config") -> LatticeParameters:
         cs2=cs2,
         rho_f=rho_f,
         nu=nu,
-        tau0=0.5 + 3.0 * nu,
+        tau0=lattice.tau_from_viscosity(nu),
         collision=cfg.numerics.collision,
         hybrid_sigma=cfg.numerics.hybrid_sigma,
         smagorinsky_constant=cfg.numerics.smagorinsky_constant,
@@ -386,10 +315,10 @@ def lattice_parameters(cfg: "Config") -> LatticeParameters:
         k_n=k_n,
         restitution=e,
         friction=cfg.particles.friction,
-        eta_n_pair=contact_damping(k_n, e, 0.5 * m_virtual),
-        eta_n_wall=contact_damping(k_n, e, m_virtual),
-        contact_time_pair=contact_time(k_n, e, 0.5 * m_virtual),
-        contact_time_wall=contact_time(k_n, e, m_virtual),
+        eta_n_pair=normal_damping(e, 0.5 * m_virtual, k_n),
+        eta_n_wall=normal_damping(e, m_virtual, k_n),
+        contact_time_pair=contact_time(0.5 * m_virtual, k_n, normal_damping(e, 0.5 * m_virtual, k_n)),
+        contact_time_wall=contact_time(m_virtual, k_n, normal_damping(e, m_virtual, k_n)),
         dem_substeps=cfg.numerics.dem_substeps,
         drag_form=cfg.numerics.drag_form,
         exclude_self_volume=cfg.numerics.exclude_self_volume,
@@ -410,7 +339,7 @@ def lattice_parameters(cfg: "Config") -> LatticeParameters:
     )
 
 
-def check_lattice_limits(cfg: "Config") -> LatticeParameters:
+def check_lattice_limits(cfg: Any) -> LatticeParameters:
     """Raise ConfigError on limits that need the lattice conversion; return the parameters.
 
     Checked, in order: grid size (pipe diameter 4-2048 cells, >= 8 layers, <= 1e9 nodes);
@@ -420,10 +349,8 @@ def check_lattice_limits(cfg: "Config") -> LatticeParameters:
     N V_p <= 0.64 V_avail with V_avail = (pi/4) D^2 (z_out - z_in) dx = (pi/4) D^2 (nz - 3) dx,
     the pipe volume between the particle floor (inlet screen, z_in = 1.5 cells) and ceiling
     (z_out = nz - 1.5); DEM resolution t_c * dem_substeps >= 10 for a particle pair, with
-    m_eff = m*/2 = (rho_p + 0.5 rho_f) V_p / 2 (physics.md 6).
+    m_eff = m*/2 = (rho_p + 0.5 rho_f) V_p / 2 (docs/model.md §6).
     """
-    from .config import ConfigError
-
     try:
         lp = lattice_parameters(cfg)
     except (ZeroDivisionError, OverflowError) as exc:
@@ -453,11 +380,11 @@ def check_lattice_limits(cfg: "Config") -> LatticeParameters:
             f"nu = {lp.nu:.3g} gives tau0 - 1/2 = 0 in {lp.dtype.name}; must be > 0 "
             "(raise the viscosity or numerics.time_step, or use float64)"
         )
-    # plain BGK is a verification option only (physics.md 1.3; FluidSolver refuses it too)
+    # plain BGK is a verification option only (docs/model.md §1.3; FluidSolver refuses it too)
     if lp.collision == "bgk" and lp.tau0 < MIN_BGK_TAU:
         raise ConfigError(
             f"numerics.collision = 'bgk': needs tau0 >= {MIN_BGK_TAU} (verification only, "
-            f"physics.md 1.3); this viscosity and time step give tau0 = {lp.tau0:.6g}"
+            f"docs/model.md §1.3); this viscosity and time step give tau0 = {lp.tau0:.6g}"
         )
     # beads must fit
     available = math.pi / 4.0 * cfg.pipe.diameter**2 * (lp.particle_ceiling - lp.particle_floor) * lp.dx
@@ -470,12 +397,12 @@ def check_lattice_limits(cfg: "Config") -> LatticeParameters:
             f"the pipe volume above the inlet ({available:.4g} m3); must be <= {max_count}"
         )
     # DEM resolution of a particle-pair contact
-    if lp.substeps_per_contact < MIN_SUBSTEPS_PER_CONTACT:
-        needed = math.ceil(MIN_SUBSTEPS_PER_CONTACT / lp.contact_time_pair)
+    if lp.substeps_per_contact < MIN_STEPS_PER_CONTACT:
+        needed = math.ceil(MIN_STEPS_PER_CONTACT / lp.contact_time_pair)
         raise ConfigError(
             f"numerics.dem_substeps = {lp.dem_substeps}: a particle-pair contact lasts "
             f"{lp.contact_time_pair:.3g} fluid steps = {lp.substeps_per_contact:.3g} sub-steps; "
-            f"must be >= {needed} for >= {MIN_SUBSTEPS_PER_CONTACT} sub-steps per contact"
+            f"must be >= {needed} for >= {MIN_STEPS_PER_CONTACT} sub-steps per contact"
         )
     return lp
 
@@ -533,7 +460,7 @@ def to_si_stiffness(value: Any, units: LatticeParameters) -> Any:
 
 
 def density_to_si_pressure(rho: Any, units: LatticeParameters) -> Any:
-    """LB density -> dynamic pressure [Pa], p = c_s^2 (rho - rho_f) (physics.md 9)."""
+    """LB density -> dynamic pressure [Pa], p = c_s^2 (rho - rho_f) (docs/model.md §9)."""
     return to_si_pressure(units.cs2 * (rho - units.rho_f), units)
 
 

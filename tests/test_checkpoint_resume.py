@@ -2,7 +2,6 @@
 same command ends with exactly the arrays of an uninterrupted run; a changed config is refused
 with the differing keys named; a kill never leaves a file under the output's name."""
 
-import os
 import signal
 import subprocess
 import sys
@@ -112,120 +111,6 @@ def test_sigterm_writes_a_checkpoint_and_a_changed_config_is_refused(tmp_path):
     line = changed.stderr.strip().splitlines()[-1]
     assert "particles.friction" in line and "inlet.superficial_velocity" in line
     assert "--restart" in line
-
-
-def test_checkpoint_of_the_terminated_history_format_loads_with_its_contacts():
-    """Checkpoints written before 2026-12-17 end each history row at the first -1 and hold three
-    per-bead contact diagnostics the kernel no longer keeps: they load with the same contacts."""
-    from solver.config import load_config
-    from solver.simulation import FluidizedBed
-
-    params = load_config(tiny_bed_config()).lattice()
-    bed = FluidizedBed(params)
-    for _ in range(300):  # the beads have settled into contacts with springs
-        bed.step()
-    st = bed.particles
-    assert len(st.contacts()) > 30
-    old = _fixed_slot_history({k: np.array(v, copy=True) for k, v in bed.state_arrays().items()})
-    rows, used = old["particle_contact_partner"], old.pop("particle_contact_history_count")
-    rows[np.arange(rows.shape[1]) >= used[:, None]] = -1
-    # the second history buffer and the per-bead diagnostics of that format
-    old["particle__partner_scratch"] = rows.copy()
-    old["particle__spring_scratch"] = old["particle_contact_spring"].copy()
-    for name in ("_max_overlap", "_slot_overflow", "_contact_count"):
-        old[f"particle_{name}"] = np.zeros(st.n)
-    resumed = FluidizedBed(params)
-    resumed.load_state_arrays(old)
-    assert np.array_equal(resumed.particles.contact_history_count, st.contact_history_count)
-    assert resumed.particles.contacts() == st.contacts()
-    bed.step()
-    resumed.step()
-    assert np.array_equal(resumed.particles.position, bed.particles.position)
-
-
-def test_checkpoint_with_every_pair_twice_loads_with_each_pair_once():
-    """Checkpoints written before 2026-12-17 (second session) hold each pair of beads twice, in
-    both beads' neighbour lists and history rows with exactly negated springs: they load with
-    each pair once, in the row of its lower index, and resume bit-identically."""
-    from solver.config import load_config
-    from solver.simulation import FluidizedBed
-
-    params = load_config(tiny_bed_config()).lattice()
-    bed = FluidizedBed(params)
-    for _ in range(300):
-        bed.step()
-    st = bed.particles
-    pairs = [(i, q) for i, q in st.contacts() if q >= 0]
-    assert len(pairs) > 15
-    old = _fixed_slot_history({k: np.array(v, copy=True) for k, v in bed.state_arrays().items()
-                               if not k.startswith("particle_reverse_")})
-    partner, spring = old["particle_contact_partner"], old["particle_contact_spring"]
-    count = old["particle_contact_history_count"]
-    for i in range(st.n):  # the partner's copy of every pair, spring negated
-        for q, xi in zip(*st.contact_history(i)):
-            if q >= 0:
-                partner[q, count[q]] = i
-                spring[q, count[q]] = -xi
-                count[q] += 1
-    rows = [list(st.neighbours[st.neighbour_offsets[i]:st.neighbour_offsets[i + 1]])
-            for i in range(st.n)]
-    for i in range(st.n):
-        for j in list(rows[i]):
-            if j > i:
-                rows[j].insert(0, i)  # the lower partners first: dropped, whatever the order
-    old["particle_neighbour_offsets"] = np.cumsum([0] + [len(r) for r in rows])
-    old["particle_neighbours"] = np.array(sum(rows, []), dtype=np.int64)
-    assert len(old["particle_neighbours"]) == 2 * len(st.neighbours)
-    resumed = FluidizedBed(params)
-    resumed.load_state_arrays(old)
-    rs = resumed.particles
-    assert rs.contacts() == st.contacts()
-    assert np.array_equal(rs.contact_history_count, st.contact_history_count)
-    for i in range(st.n):
-        assert all(np.array_equal(a, b) for a, b in zip(rs.contact_history(i), st.contact_history(i)))
-    assert np.array_equal(rs.neighbours, st.neighbours)
-    assert np.array_equal(rs.reverse_entries, st.reverse_entries)
-    for _ in range(5):
-        bed.step()
-        resumed.step()
-    assert np.array_equal(resumed.particles.position, bed.particles.position)
-    assert np.array_equal(resumed.fluid.velocity, bed.fluid.velocity)
-
-
-def test_checkpoint_holding_the_populations_themselves_loads():
-    """Checkpoints written before 2026-12-17 (fifth session) hold f, not the stored f - w rho_0:
-    they load to the same state up to the round-off of the shift, and resume."""
-    from solver.config import load_config
-    from solver.simulation import FluidizedBed
-
-    params = load_config(tiny_bed_config()).lattice()
-    bed = FluidizedBed(params)
-    for _ in range(50):
-        bed.step()
-    old = {k: np.array(v, copy=True) for k, v in bed.state_arrays().items()}
-    old.pop("fluid_f_deviation")
-    old["fluid_f"] = np.array(bed.fluid.populations)
-    resumed = FluidizedBed(params)
-    resumed.load_state_arrays(old)
-    deviation = bed.fluid.population_deviation
-    assert np.abs(resumed.fluid.population_deviation - deviation).max() < 1e-14 * 8
-    assert np.abs(deviation).max() > 1e-6  # the flow is in the state, not only the rest
-    for _ in range(5):
-        bed.step()
-        resumed.step()
-    assert np.abs(resumed.fluid.velocity - bed.fluid.velocity).max() < 1e-12
-
-
-def _fixed_slot_history(arrays):
-    """State arrays with the contact history in 16 fixed slots per bead, the format of
-    checkpoints written before 2026-12-17 (third session), instead of compact."""
-    from solver.contacts import history_slots
-
-    start = arrays.pop("particle_history_start")
-    count = arrays["particle_contact_history_count"]
-    arrays["particle_contact_partner"], arrays["particle_contact_spring"] = history_slots(
-        start, count, arrays["particle_contact_partner"], arrays["particle_contact_spring"], 16)
-    return arrays
 
 
 def test_a_result_write_that_fails_for_any_reason_keeps_the_finished_state(tmp_path,

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from solver.contacts import (WALL_CEILING, WALL_CYLINDER, WALL_FLOOR, PipeWalls,
-                               build_neighbour_list, neighbour_pairs, reverse_neighbour_list,
-                               upper_half_list)
+                               build_neighbour_list, neighbour_pairs, reverse_neighbour_list)
 from solver.particles import ParticleParameters, ParticleState, advance_particles
 
 
@@ -63,14 +62,6 @@ def test_reverse_list_gives_every_bead_the_entries_where_it_is_the_partner(seed)
         expected[j].append(s)  # in increasing s: the fixed summation order
     for j in range(n):
         assert reverse_entries[reverse_offsets[j]:reverse_offsets[j + 1]].tolist() == expected[j]
-    # and the old two-direction format reduces to the same half list, in order
-    both = [sorted(set(neighbours[offsets[i]:offsets[i + 1]].tolist())
-                   | {i2 for i2 in range(i) if i in neighbours[offsets[i2]:offsets[i2 + 1]]})
-            for i in range(n)]
-    full_offsets = np.cumsum([0] + [len(b) for b in both])
-    half_offsets, half = upper_half_list(full_offsets, np.array(sum(both, []), dtype=np.int64))
-    assert [half[half_offsets[i]:half_offsets[i + 1]].tolist() for i in range(n)] \
-        == [sorted(neighbours[offsets[i]:offsets[i + 1]].tolist()) for i in range(n)]
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

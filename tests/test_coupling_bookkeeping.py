@@ -1,4 +1,4 @@
-"""physics.md test 7: the trilinear deposit, interpolation and back-coupling are adjoint and exact.
+"""docs/model.md §10, test 7: the trilinear deposit, interpolation and back-coupling are adjoint and exact.
 
 Claims (tolerance 1e-12 each): weights sum to 1 for every particle, near walls too; a linear field
 is interpolated exactly where all 8 nodes are fluid; sum_n phi_n = sum_p V_p; and the momentum
@@ -8,11 +8,11 @@ given to the fluid balances the particles' exactly, sum_n (1 - phi_n) F_n = -sum
 import numpy as np
 import pytest
 
-from solver import coupling
+from solver import coupling, forces
 
 
 def staircase_pipe_mask(n=28, nz=16, radius=13.1):
-    # The paper's staircase section (physics.md 7.1), built here so the test does not depend on
+    # The paper's staircase section (docs/model.md §7.1), built here so the test does not depend on
     # the fluid module: axis on a node corner, fluid where r < D/2.
     i = np.arange(n) - (n - 1) / 2
     r2 = i[:, None] ** 2 + i[None, :] ** 2
@@ -75,11 +75,11 @@ def test_linear_field_is_interpolated_exactly_in_the_interior():
 
 
 def reaction_force_reference(work, fluid_on_particle):
-    """F_n = -sum_p W_np F_h,p / (1 - phi_n) (P3.1, P3.4), written with NumPy."""
+    """F_n = -sum_p W_np F_h,p / (1 - phi_n) (§3.1, §3.4), written with NumPy."""
     g = np.zeros((3, work.phi.size))
     for d in range(3):
         np.add.at(g[d], work.nodes.ravel(), -(work.weights * fluid_on_particle[:, d:d + 1]).ravel())
-    fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    fluid_fraction = 1.0 - np.minimum(work.phi, forces.SOLIDS_FRACTION_CLIP)
     return g.reshape((3,) + work.phi.shape) / fluid_fraction
 
 
@@ -96,12 +96,12 @@ def test_back_coupling_conserves_momentum(pipe_case):
     rng, _, _, work, volume = pipe_case
     # a dense cluster so that some nodes exceed the clipping threshold as well
     work.deposit(volume * 40)
-    assert work.phi.max() > coupling.MAX_SOLIDS_FRACTION
+    assert work.phi.max() > forces.SOLIDS_FRACTION_CLIP
     fluid_on_particle = rng.normal(size=(len(volume), 3))
     force = reaction_force(work, fluid_on_particle)
     np.testing.assert_allclose(force, reaction_force_reference(work, fluid_on_particle), rtol=0,
                                atol=1e-14 * np.abs(force).max())
-    fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    fluid_fraction = 1.0 - np.minimum(work.phi, forces.SOLIDS_FRACTION_CLIP)
     fluid_momentum = (fluid_fraction[None] * force).reshape(3, -1).sum(axis=1)
     np.testing.assert_allclose(fluid_momentum, -fluid_on_particle.sum(axis=0), atol=1e-12 * len(volume))
 
@@ -118,7 +118,7 @@ def test_periodic_axis_wraps_the_deposit():
 
 
 def test_self_volume_share_is_between_an_eighth_and_all():
-    # P3.2: an isolated particle sees V_p sum W^2, between V_p/8 (centred in a cell) and V_p (on a node)
+    # §3.2: an isolated particle sees V_p sum W^2, between V_p/8 (centred in a cell) and V_p (on a node)
     solid = np.zeros((4, 4, 4), dtype=bool)
     position = np.array([[1.5, 1.5, 1.5], [1.0, 1.0, 1.0], [1.2, 1.7, 1.4]])
     work = coupling.CouplingWorkspace(solid, 3)
@@ -178,7 +178,7 @@ def test_filtered_material_acceleration_is_an_exponential_average():
 
 
 def test_a_particle_with_only_solid_neighbours_goes_to_its_nearest_fluid_node():
-    # the particles' cylinder and the fluid's staircase differ (physics.md 7.1): a bead can
+    # the particles' cylinder and the fluid's staircase differ (docs/model.md §7.1): a bead can
     # overlap the wall into a notch where all 8 surrounding nodes are solid
     solid = np.ones((6, 6, 6), dtype=bool)
     solid[1, 1, 2] = False
@@ -205,7 +205,7 @@ def test_smoothing_the_exchange_keeps_the_momentum_balance_exact(pipe_case):
     fluid_on_particle = rng.normal(size=(len(volume), 3))
     peak = np.abs(reaction_force(work, fluid_on_particle)).max()
     force = reaction_force(work, fluid_on_particle, share=0.1)
-    fluid_fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    fluid_fraction = 1.0 - np.minimum(work.phi, forces.SOLIDS_FRACTION_CLIP)
     fluid_momentum = (fluid_fraction[None] * force).reshape(3, -1).sum(axis=1)
     np.testing.assert_allclose(fluid_momentum, -fluid_on_particle.sum(axis=0),
                                atol=1e-12 * len(volume))
@@ -264,7 +264,7 @@ def test_smoothing_is_one_explicit_diffusion_step_of_the_fluid_momentum(pipe_cas
     force = rng.normal(size=(3,) + solid.shape)
     force[:, solid] = 0.0
     share = 0.1
-    fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    fraction = 1.0 - np.minimum(work.phi, forces.SOLIDS_FRACTION_CLIP)
     g = force * fraction
     fluid = ~solid
     expected = np.where(fluid, smoothed_momentum_reference(g, fluid, share) / fraction, force)
@@ -280,7 +280,7 @@ def test_spreading_momentum_and_dividing_once_equals_smoothing_the_force(pipe_ca
     rng, solid, _, work, volume = pipe_case
     work.deposit(volume * 30)
     fluid_on_particle = rng.normal(size=(len(volume), 3))
-    fraction = 1.0 - np.minimum(work.phi, coupling.MAX_SOLIDS_FRACTION)
+    fraction = 1.0 - np.minimum(work.phi, forces.SOLIDS_FRACTION_CLIP)
     g = reaction_force_reference(work, fluid_on_particle) * fraction
     reference = np.where(~solid, smoothed_momentum_reference(g, ~solid, share) / fraction, 0.0)
     force = reaction_force(work, fluid_on_particle, share)

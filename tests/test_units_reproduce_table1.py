@@ -1,7 +1,7 @@
-"""The SI -> lattice conversion reproduces the paper's Table 1 and physics.md section 8.
+"""The SI -> lattice conversion reproduces the paper's Table 1 and docs/model.md §8.
 
 Table 1 (Kroll-Rabotin et al.) prints lattice values to 1-3 significant figures, so each
-row is checked to half a unit of its last printed digit; physics.md 8 gives 4 significant
+row is checked to half a unit of its last printed digit; docs/model.md §8 gives 4 significant
 figures, checked to 0.05 % (relative 5e-4) unless stated.
 """
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from solver import units
+from solver import boundaries, contacts, units
 from solver.config import load_config
 
 REPO = Path(__file__).resolve().parents[1]
@@ -46,7 +46,7 @@ def test_table1_time_step_is_one_lattice_unit(lp):
 
 
 def test_viscosity_is_the_exact_value_not_the_rounded_one(lp):
-    # physics.md 8: nu dt/dx^2 = 9.985e-6 (tau_0 - 1/2 = 3.0e-5); use the exact value.
+    # docs/model.md §8: nu dt/dx^2 = 9.985e-6 (tau_0 - 1/2 = 3.0e-5); use the exact value.
     assert lp.nu == pytest.approx(9.9846e-6, rel=1e-12)
     assert lp.tau0 - 0.5 == pytest.approx(2.99538e-5, rel=1e-9)
 
@@ -86,21 +86,29 @@ def test_grid_is_28_by_28_by_128_with_540_fluid_nodes(lp):
 
 
 def test_cross_section_is_smallest_even_size_with_a_solid_ring():
-    for diameter in (4.0, 7.3, 10.0, 26.2128, 40.5, 101.0):
-        n = units.pipe_cross_section_size(diameter)
+    # 19.02 cells: R = 9.51 lies in (9.5, 9.513], where n = 2 ceil(R - 1/2) + 2 would add a ring
+    for diameter in (4.0, 7.3, 10.0, 19.02, 26.2128, 40.5, 101.0):
+        n = boundaries.section_size(diameter)
         assert n % 2 == 0
-        mask = units.pipe_fluid_mask(n, diameter)
+        mask = boundaries.section_fluid_mask(n, diameter)
         ring = np.concatenate([mask[0], mask[-1], mask[:, 0], mask[:, -1]])
         assert not ring.any()
-        smaller = units.pipe_fluid_mask(n - 2, diameter)
+        smaller = boundaries.section_fluid_mask(n - 2, diameter)
         ring_smaller = np.concatenate([smaller[0], smaller[-1], smaller[:, 0], smaller[:, -1]])
         assert ring_smaller.any()
 
 
+def test_lattice_parameters_and_the_pipe_geometry_share_one_section():
+    lp = load_config({"pipe": {"diameter": 19.02 * 3.876e-3}}).lattice()
+    geometry = boundaries.stepped_pipe(lp.pipe_diameter_cells, lp.nz)
+    assert geometry.solid_mask.shape == (lp.nx, lp.ny, lp.nz)
+    assert geometry.fluid_nodes_per_section == lp.fluid_node_count
+
+
 def test_inlet_profile_mean_and_factor_counts(lp):
-    # physics.md 7.2: 440 nodes factor 1, 24/32/16/28 at 0.5/0.625/0.75/0.875; mean 0.9417
-    mask = units.pipe_fluid_mask(28, lp.pipe_diameter_cells)
-    factors = units.inlet_profile_factors(mask)[mask]
+    # docs/model.md §7.2: 440 nodes factor 1, 24/32/16/28 at 0.5/0.625/0.75/0.875; mean 0.9417
+    mask = boundaries.section_fluid_mask(28, lp.pipe_diameter_cells)
+    factors = boundaries.inlet_profile(mask)[0][mask]
     counts = {f: int(np.sum(np.isclose(factors, f))) for f in (1.0, 0.5, 0.625, 0.75, 0.875)}
     assert counts == {1.0: 440, 0.5: 24, 0.625: 32, 0.75: 16, 0.875: 28}
     assert lp.inlet_profile_mean == pytest.approx(0.9417, abs=5e-5)
@@ -133,10 +141,10 @@ def test_contact_table_of_physics_section6(lp):
     assert lp.contact_time_wall == pytest.approx(18.3, abs=0.05)
     assert units.to_si_time(lp.contact_time_pair, lp) == pytest.approx(1.94e-3, abs=5e-6)
     # dry-mass columns: pair 0.731 -> 11.8 steps, wall 1.462 -> 16.7 steps, eta 3.77e-3 / 5.33e-3
-    assert units.contact_time(lp.k_n, 0.97, lp.m_p / 2) == pytest.approx(11.8, abs=0.05)
-    assert units.contact_time(lp.k_n, 0.97, lp.m_p) == pytest.approx(16.7, abs=0.05)
-    assert units.contact_damping(lp.k_n, 0.97, lp.m_p / 2) == pytest.approx(3.77e-3, rel=2e-3)
-    assert units.contact_damping(lp.k_n, 0.97, lp.m_p) == pytest.approx(5.33e-3, rel=2e-3)
+    for m_eff, steps, damping in ((lp.m_p / 2, 11.8, 3.77e-3), (lp.m_p, 16.7, 5.33e-3)):
+        eta = contacts.normal_damping(0.97, m_eff, lp.k_n)
+        assert eta == pytest.approx(damping, rel=2e-3)
+        assert contacts.contact_time(m_eff, lp.k_n, eta) == pytest.approx(steps, abs=0.05)
 
 
 def test_stiffness_in_newton_per_metre(lp):

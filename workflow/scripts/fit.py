@@ -14,6 +14,7 @@ from solver.analysis import (BedProperties, SMOKE_TEST_WARNING, SUMMARY_DIMENSIO
                              rz_comparison)
 from solver.atomic import atomic_write
 from solver.cli import script_logging
+from solver.config import load_config
 from solver.io import open_result
 
 script_logging(snakemake.log[0])  # noqa: F821 (snakemake is injected); one-line errors
@@ -25,7 +26,7 @@ velocities = summary[SUMMARY_DIMENSION].values
 keep = ~np.isclose(velocities[:, None], np.asarray(excluded)[None, :], rtol=0, atol=5e-5).any(axis=1) \
     if excluded else np.ones(velocities.size, dtype=bool)
 fit = fit_summary(summary.isel({SUMMARY_DIMENSION: keep}), weighted=sm.params.weighted)
-verdict = rz_comparison(fit, BedProperties.from_config(sm.params.run_config),
+verdict = rz_comparison(fit, BedProperties.from_config(load_config(sm.params.run_config)),
                         literature=sm.input.literature)
 # point indices refer to the whole summary (the figure draws the excluded points open)
 kept = np.flatnonzero(keep)
