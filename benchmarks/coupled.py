@@ -1,6 +1,6 @@
 """One full coupled step of the paper case (45 000 beads, 28 x 28 x 128), broken down by phase.
 
-Prints the median milliseconds of each phase of physics.md 3.6 over repeated steps after a
+Prints the median milliseconds of each phase of docs/model.md §3.6 over repeated steps after a
 warm-up, the coupling cost per particle, and the wall-clock seconds per simulated second.
 
 Usage: python benchmarks/coupled.py [--json FILE] [--steps 20] [--threads N] [--checkpoint FILE]

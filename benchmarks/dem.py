@@ -8,7 +8,7 @@ warm-up (compilation and first touch excluded).
 The beads fill the 540-node pipe (R_w = 13.11) uniformly up to the height H = N V_p/(pi R_w^2 phi),
 on a jittered simple-cubic lattice of spacing (V_p/phi)^(1/3) (0.565 at phi = 0.4: random close
 packing is not needed and random sequential placement jams at 0.38), with random velocities of
-1e-3 (a few cm/s, typical bed collision speeds, physics.md 6), relaxed for 40 fluid steps so
+1e-3 (a few cm/s, typical bed collision speeds, docs/model.md §6), relaxed for 40 fluid steps so
 that contacts form and open before the timing starts.
 
     python benchmarks/dem.py [--json FILE] [--beads 45000] [--repeats 7] [--steps 3]

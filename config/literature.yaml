@@ -1,4 +1,4 @@
-# Literature data for the Richardson-Zaki verdict (issue 5; physics.md section 9).
+# Literature data for the Richardson-Zaki verdict (issue 5; docs/model.md §9).
 # Read by solver.analysis.load_literature(). Values here, formulas in solver/analysis.py.
 # Richardson-Zaki law: U = u_t (1 - phi)^n (paper eq. 10; Yang 2003).
 
@@ -21,7 +21,7 @@ richardson_zaki_references:
       soft-sphere collision model (Figure 2, fitted exponent of the simulated points)
 
 # Empirical correlations for n, evaluated for the configured bead, fluid and pipe by
-# solver.analysis.richardson_zaki_correlations(). expected_paper_case: the value physics.md 9
+# solver.analysis.richardson_zaki_correlations(). expected_paper_case: the value docs/model.md §9
 # gives for the paper's bead (d = 2 mm, 2540 kg/m3, water, D = 10.16 cm; Re_t ~ 540,
 # Ar = 1.209e5, d/D = 0.0197), used by the tests.
 richardson_zaki_correlations:
@@ -58,7 +58,7 @@ richardson_zaki_correlations:
       Richardson-Zaki exponent, Chemical Engineering Science 42(11), 2795-2796
 
 # Single-sphere drag laws for the terminal velocity u_t (forms as in CalebBell/fluids,
-# fluids/drag.py). expected_paper_case: u_t in m/s from physics.md 9.
+# fluids/drag.py). expected_paper_case: u_t in m/s from docs/model.md §9.
 drag_laws:
   - key: schiller_naumann
     label: "Schiller & Naumann (1933), the model's own law"
@@ -100,7 +100,7 @@ terminal_velocity_reference:
   value: 0.270
   uncertainty: 0.003
   unit: m/s
-  note: "spread of the drag laws above for the paper's bead (physics.md 9)"
+  note: "spread of the drag laws above for the paper's bead (docs/model.md §9)"
 
-# The simulation's target range for n (physics.md 9).
+# The simulation's target range for n (docs/model.md §9).
 target_n_range: [2.15, 2.6]

@@ -174,7 +174,7 @@ SCHEMA: dict[str, Any] = {
             0.97,
             "-",
             "normal coefficient of restitution (a velocity ratio unless "
-            "restitution_is_energy_ratio; docs/model.md §6, 11.6)",
+            "restitution_is_energy_ratio; docs/model.md §6, §11.6)",
             low=0.0,
             high=1.0,
             low_open=True,

@@ -8,11 +8,11 @@ between the bottom and the top of the bed", Results section):
 - Bed height H(t) = 2 <z_p - z_floor>: exact for a bed of uniform concentration resting on the
   inlet screen, and, unlike a maximum or a percentile, insensitive to a few beads thrown upwards.
 - Bed solids fraction phi_b(t) = N V_p / (pi R_w^2 H(t)), the concentration of that uniform bed
-  (pi R_w^2 is the area inside the particles' cylindrical wall, physics.md 7.1).
+  (pi R_w^2 is the area inside the particles' cylindrical wall, docs/model.md §7.1).
 - The time-averaged bed mean solids fraction (the paper's definition): the time-averaged nodal
   phi averaged over the fluid nodes of every layer between the floor and the time-averaged bed
   top z_floor + <H>.
-- Pressure p = c_s^2 (rho - rho_0), the dynamic pressure of the LB fluid (physics.md 3.1: no
+- Pressure p = c_s^2 (rho - rho_0), the dynamic pressure of the LB fluid (docs/model.md §3.1: no
   gravity acts on the fluid, so the hydrostatic part is absent).
 """
 
@@ -161,7 +161,7 @@ class TimeAverager:
             in_bed = z == int(np.ceil(z_floor))
         # the pressure drop is read between the inlet forcing plane k_in = z_floor - 1/2, just
         # below the screen, where no particle force acts (the coupling excludes it), and a
-        # layer clearly above the bed top (physics.md 9: 351 Pa target). The first layer above
+        # layer clearly above the bed top (docs/model.md §9: 351 Pa target). The first layer above
         # the screen is not used: it holds the bed's bottom front, where the steep rise of the
         # interstitial velocity makes its pressure dip well below both neighbours (measured:
         # -5e-4 lattice against +9e-4 at k_in and +6e-4 one layer up, 1500-bead bed).

@@ -1,4 +1,4 @@
-"""Fluid-particle force closures of the paper's eq. 7 and eq. 8 (physics.md sections 4 and 5).
+"""Fluid-particle force closures of the paper's eq. 7 and eq. 8 (docs/model.md §4 and 5).
 
 Every closure is a small pure ``@njit`` function on scalars, named for its physics and citing its
 source, so a ``numba.cuda`` port can reuse it unchanged. ``fluid_particle_forces`` evaluates them
@@ -7,7 +7,7 @@ needs (docs/architecture.md, "Particles as the coupling sees them"):
 
 (a) the non-contact force on each particle's equation of motion: V_p times the right-hand side of
     eq. 7 without F_c, i.e. drag + lifts + rho_f (1 + C_M) Du/Dt + (1 - phi)(rho_p - rho_f) g;
-(b) the fluid-on-particle force F_h spread back onto the fluid (physics.md 3.4):
+(b) the fluid-on-particle force F_h spread back onto the fluid (docs/model.md §3.4):
     V_p [f_D + f_LS + f_LR + rho_f ((1 + C_M) Du/Dt - C_M dv_p/dt)], no gravity term, with
     dv_p/dt from the previous fluid step;
 (c) the fluid torque of eq. 8, (rho_f/2) r_p^5 C_R |Omega| Omega.
@@ -24,8 +24,8 @@ from numba import njit, prange
 
 from . import vecmath
 
-# Drag forms of physics.md 4.1, selected by an integer code inside the kernel.
-DRAG_FORM_SUPERFICIAL_DI_FELICE = 0  # "DF": superficial slip and Re, (1-phi)^(2-beta)  [default, D]
+# Drag forms of docs/model.md §4.1, selected by an integer code inside the kernel.
+DRAG_FORM_SUPERFICIAL_DI_FELICE = 0  # "DF": superficial slip and Re, (1-phi)^(2-beta)  (default; docs/model.md §11.5)
 DRAG_FORM_PAPER_LITERAL = 1  # "paper": interstitial slip and Re, (1-phi)^(-beta)  [eq. 7 as printed]
 DRAG_FORM_MIXED = 2  # "mixed": interstitial Re, (1-phi)^(2-beta)
 DRAG_FORM_CODES = {
@@ -34,10 +34,10 @@ DRAG_FORM_CODES = {
     "mixed": DRAG_FORM_MIXED,
 }
 
-# physics.md 3.2 [D]: (1 - phi) as a divisor or a power base is evaluated with phi <= 0.62.
+# docs/model.md §3.2: (1 - phi) as a divisor or a power base is evaluated with phi <= 0.62.
 SOLIDS_FRACTION_CLIP = 0.62
 
-# Paper's drag regimes (Stokes / Schiller-Naumann / Newton), physics.md 4.1.
+# Paper's drag regimes (Stokes / Schiller-Naumann / Newton), docs/model.md §4.1.
 SCHILLER_NAUMANN_EXPONENT = 0.687
 STOKES_REGIME_END = 0.5
 NEWTON_REGIME_START = 1000.0
@@ -69,7 +69,7 @@ def _power(x, a):
 @njit(cache=True)
 def drag_coefficient(reynolds):
     """C_D(Re) with the paper's three regimes: 24/Re (Re < 0.5), Schiller & Naumann (1933)
-    24/Re (1 + 0.15 Re^0.687) (0.5 <= Re < 1000), 0.44 (Re >= 1000). physics.md 4.1."""
+    24/Re (1 + 0.15 Re^0.687) (0.5 <= Re < 1000), 0.44 (Re >= 1000). docs/model.md §4.1."""
     if reynolds < STOKES_REGIME_END:
         return 24.0 / reynolds
     if reynolds < NEWTON_REGIME_START:
@@ -80,7 +80,7 @@ def drag_coefficient(reynolds):
 @njit(cache=True)
 def drag_coefficient_times_slip(slip_speed, radius, viscosity):
     """C_D(Re) |du| with Re = 2 r_p |du|/nu, written as 12 nu/r_p (1 + ...) so that a particle at
-    rest relative to the fluid (Re = 0) needs no division by Re (physics.md 4.1)."""
+    rest relative to the fluid (Re = 0) needs no division by Re (docs/model.md §4.1)."""
     reynolds = 2.0 * radius * slip_speed / viscosity
     return _drag_coefficient_times_slip_of_log(slip_speed, reynolds, _log_or_minus_infinity(reynolds),
                                                radius, viscosity)
@@ -118,7 +118,7 @@ def _drag_coefficient_times_slip_of_power(slip_speed, reynolds, reynolds_power, 
 @njit(cache=True)
 def hindrance_exponent(reynolds):
     """Di Felice (1994) beta(Re) = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2 / 2), the squared Gaussian
-    form (the paper's eq. 6 lacks the square: physics.md 11.2). Re -> 0 gives 3.7."""
+    form (the paper's eq. 6 lacks the square: docs/model.md §11.2). Re -> 0 gives 3.7."""
     if reynolds <= 0.0:
         return 3.7
     return _hindrance_exponent_of_log(math.log(reynolds))
@@ -145,7 +145,7 @@ def _hindrance_exponent_of_gaussian(gaussian):
 
 @njit(cache=True)
 def drag_factor_per_volume(slip_speed, solids_fraction, radius, viscosity, fluid_density, drag_form):
-    """K such that the drag per unit particle volume is f_D = K (u - v_p); physics.md 4.1.
+    """K such that the drag per unit particle volume is f_D = K (u - v_p); docs/model.md §4.1.
 
     ``solids_fraction`` must already be clipped (<= 0.62). With eps = 1 - phi:
     - DF:    f_D = 3/(8 r) rho_f C_D(Re_s) eps^(2-beta(Re_s)) |du| du, U_s = eps |du|, so
@@ -211,7 +211,7 @@ def mei_lift_correction(particle_reynolds, shear_reynolds):
     """Mei (1992) correction f of Saffman's lift, beta* = Re_S/(2 Re_p) (Sommerfeld 2000):
     f = (1 - 0.3314 sqrt(beta*)) exp(-Re_p/10) + 0.3314 sqrt(beta*)   for Re_p <= 40,
     f = 0.0524 sqrt(beta* Re_p)                                       for Re_p > 40,
-    fitted up to Re_p ~ 100; beyond, extrapolated and capped at 1 [D] (physics.md 4.2)."""
+    fitted up to Re_p ~ 100; beyond, extrapolated and capped at 1 (docs/model.md §4.2)."""
     return _mei_lift_correction_of_exponential(particle_reynolds, shear_reynolds,
                                                math.exp(-particle_reynolds / 10.0))
 
@@ -228,14 +228,14 @@ def _mei_lift_correction_of_exponential(particle_reynolds, shear_reynolds, decay
 
 @njit(cache=True)
 def saffman_mei_lift_coefficient(particle_reynolds, shear_reynolds):
-    """C_LS = 4.1126/sqrt(Re_S) f(Re_p, Re_S), Re_S = d^2 |curl u|/nu (physics.md 4.2)."""
+    """C_LS = 4.1126/sqrt(Re_S) f(Re_p, Re_S), Re_S = d^2 |curl u|/nu (docs/model.md §4.2)."""
     return SAFFMAN_MEI_CONSTANT / math.sqrt(shear_reynolds) * mei_lift_correction(particle_reynolds, shear_reynolds)
 
 
 @njit(cache=True)
 def oesterle_bui_dinh_lift_coefficient(particle_reynolds, rotation_reynolds):
     """C_LR = 0.45 + (Re_R/Re_p - 0.45) exp(-0.05684 Re_R^0.4 Re_p^0.3), Oesterle & Bui Dinh (1998)
-    as in Sommerfeld (2000); tends to the Rubinow-Keller value Re_R/Re_p as Re -> 0 (physics.md 4.3)."""
+    as in Sommerfeld (2000); tends to the Rubinow-Keller value Re_R/Re_p as Re -> 0 (docs/model.md §4.3)."""
     return _oesterle_bui_dinh_of_logs(particle_reynolds, rotation_reynolds,
                                       math.log(particle_reynolds), math.log(rotation_reynolds))
 
@@ -270,7 +270,7 @@ def _oesterle_bui_dinh_of_exponential(particle_reynolds, rotation_reynolds, deca
 @njit(cache=True)
 def rotational_drag_coefficient(rotation_reynolds):
     """C_R = 64 pi/Re_R (Re_R <= 32, Rubinow & Keller 1961), 12.9/sqrt(Re_R) + 128.4/Re_R above
-    (Dennis, Singh & Ingham 1980); physics.md 5."""
+    (Dennis, Singh & Ingham 1980); docs/model.md §5."""
     if rotation_reynolds <= ROTATIONAL_STOKES_REGIME_END:
         return 64.0 * math.pi / rotation_reynolds
     return 12.9 / math.sqrt(rotation_reynolds) + 128.4 / rotation_reynolds
@@ -279,7 +279,7 @@ def rotational_drag_coefficient(rotation_reynolds):
 @njit(cache=True)
 def rotational_drag_coefficient_times_rotation(relative_rotation, radius, viscosity):
     """C_R |Omega|, with Re_R = d^2 |Omega|/nu, written as 64 pi nu/d^2 in the Stokes regime so
-    Omega = 0 needs no division (physics.md 5)."""
+    Omega = 0 needs no division (docs/model.md §5)."""
     return _rotational_drag_coefficient_times_rotation(relative_rotation, radius, viscosity)
 
 
@@ -309,7 +309,7 @@ _TINY = 1e-300  # keeps vecmath.log's argument normal where Re is 0 (that log is
 def _slip_vorticity_rotation(fluid_velocity, particle_velocity, fluid_vorticity,
                              particle_angular_velocity, t):
     """Bead t's slip u - v_p, the fluid's vorticity w and the relative rotation
-    Omega = w/2 - omega_p (physics.md 4.3 / 11.3: half the vorticity), as nine scalars."""
+    Omega = w/2 - omega_p (docs/model.md §4.3 / 11.3: half the vorticity), as nine scalars."""
     dux = fluid_velocity[t, 0] - particle_velocity[t, 0]
     duy = fluid_velocity[t, 1] - particle_velocity[t, 1]
     duz = fluid_velocity[t, 2] - particle_velocity[t, 2]
@@ -517,7 +517,7 @@ def fluid_particle_forces_kernel(
             fx += acc * a_f[t, 0]
             fy += acc * a_f[t, 1]
             fz += acc * a_f[t, 2]
-            # F_h (physics.md 3.4): the same interaction terms minus the added-mass reaction
+            # F_h (docs/model.md §3.4): the same interaction terms minus the added-mass reaction
             # rho_f C_M dv_p/dt (from the previous step), and no gravity.
             reaction = fluid_density * c_m
             force_h[t, 0] = volume * (fx - reaction * a_p[t, 0])
@@ -525,7 +525,7 @@ def fluid_particle_forces_kernel(
             force_h[t, 2] = volume * (fz - reaction * a_p[t, 2])
             if use_gravity:
                 # (rho_p - rho_bar) g = (1 - phi)(rho_p - rho_f) g: buoyancy plus the mean pressure
-                # gradient that holds the bed up (physics.md 4); no separate -V grad p.
+                # gradient that holds the bed up (docs/model.md §4); no separate -V grad p.
                 # the mixture is the whole suspension, the bead included: rho_bar uses the whole
                 # phi even when the hindrance leaves the bead's own volume out (measured: with the
                 # hindrance phi here, a self-excluded paper bed carried 1.044 of its weight)
@@ -554,7 +554,7 @@ class FluidParticleForces(NamedTuple):
     """Result of ``fluid_particle_forces``; arrays (N, 3) in lattice units."""
 
     particle_force: np.ndarray  # (a) eq. 7 right-hand side times V_p, without contacts
-    fluid_force_on_particle: np.ndarray  # (b) F_h for back-coupling (physics.md 3.4)
+    fluid_force_on_particle: np.ndarray  # (b) F_h for back-coupling (docs/model.md §3.4)
     fluid_torque: np.ndarray  # (c) eq. 8 fluid torque
     n_clipped: int  # particles whose phi was clipped at 0.62
 
@@ -576,7 +576,7 @@ def fluid_particle_forces(
     out=None,
     mixture_solids_fraction=None,
 ):
-    """Fluid forces on every particle (physics.md 3.4, 4, 5; paper eq. 7 and 8).
+    """Fluid forces on every particle (docs/model.md §3.4, 4, 5; paper eq. 7 and 8).
 
     state: a ``ParticleState`` (uses velocity, angular_velocity, previous_acceleration);
     params: a ``ParticleParameters``;

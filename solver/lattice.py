@@ -1,4 +1,4 @@
-"""Velocity sets of the lattice-Boltzmann fluid, as parameter sets (physics.md 1.1).
+"""Velocity sets of the lattice-Boltzmann fluid, as parameter sets (docs/model.md §1.1).
 
 Every lattice is written through the numbers the collision needs: the velocities c (Q, 3),
 weights w, the squared sound speed c_s^2 (sum w c_a c_b = c_s^2 delta_ab), the fourth-moment
@@ -14,7 +14,7 @@ Two sets are offered:
   1/24, c_s^2 = 1/2 and lambda = 1/6, which is *not* c_s^4 = 1/4. The textbook D3Q19
   equilibrium (coefficient 1/(2 c_s^4)) would give 2/3 of the advective momentum flux on it;
   the equilibrium, regularization and forcing of ``solver.fluid`` are therefore written with
-  lambda (physics.md 1.2-1.4).
+  lambda (docs/model.md §1.2-1.4).
 
 Both share the same 18 moving velocities, in the same order (``MOVING_VELOCITIES``); the fused
 kernel of ``solver.fluid`` relies on that order and checks it.
@@ -60,7 +60,7 @@ class Lattice:
 
     @property
     def kappa(self) -> float:
-        """lambda / c_s^2: shear viscosity nu = kappa (tau - 1/2) (physics.md 1.1, 2)."""
+        """lambda / c_s^2: shear viscosity nu = kappa (tau - 1/2) (docs/model.md §1.1, 2)."""
         return self.lam / self.cs2
 
     @property

@@ -5,7 +5,7 @@ addition (RSA) in horizontal layers from the floor upward, each layer filled to 
 fraction (or until it jams), checked against all beads already placed through a cell grid. RSA
 in 3-D jams near phi = 0.38, so targets up to ~0.35 are reached; the paper's 45 000 beads at
 phi = 0.3 fill the 26.2-node pipe up to z ~ 22 (their solid volume is 6.0 lattice units of pipe
-height, physics.md 9).
+height, docs/model.md §9).
 
 ``settle_beads`` then lets the beads fall onto the floor under their buoyant weight, with the
 DEM of contacts.py and, by default, the drag of quiescent liquid (forces.py closures with

@@ -9,10 +9,10 @@ lengths in cm, as in the paper.
 
 * :func:`plot_fluidization`: U against phi with error bars, the fitted Richardson-Zaki law,
   the n = 2.4 (Zenit et al. 1997) and n = 2.15 (the paper) laws and the correlations of
-  physics.md 9 (Figure 2).
+  docs/model.md §9 (Figure 2).
 * :func:`plot_axial_profiles`: section-averaged solids fraction against height, per run.
 * :func:`plot_radial_profiles`: bed-averaged radial profile, showing the low-concentration
-  core (physics.md 9; Foscolo & Gibilaro 1984).
+  core (docs/model.md §9; Foscolo & Gibilaro 1984).
 * :func:`plot_snapshots`: central-plane solids fraction snapshots (Figure 1).
 """
 
@@ -305,7 +305,7 @@ def plot_radial_profiles(summary: xr.Dataset, path: str | os.PathLike | None = N
     """Radial solids-fraction profile averaged over the bed height, per run (two panels).
 
     Left: phi(r); right: phi(r) / section mean, where the dip below 1 at the axis is the
-    low-concentration core of the bubbling bed (physics.md 9). Uses ``solids_fraction(z, r)``
+    low-concentration core of the bubbling bed (docs/model.md §9). Uses ``solids_fraction(z, r)``
     with ``r`` the bin centres [m]; bins are averaged over the bed rows (see
     :func:`_bed_rows`). The section mean weights each bin by its ring area, from the
     ``bin_edges`` attribute of ``r`` when present (else midpoints between centres).

@@ -9,8 +9,7 @@ over a contiguous array of arguments becomes AVX2 code. Accuracy against libm, m
 * ``exp(x)``: x = k ln 2 + r with |r| <= ln 2 / 2 (Cody & Waite's two-part ln 2), e^r from its
   Taylor series to r^13 (truncation < 4e-18 relative), times 2^k built in the exponent field.
   The series' tail is summed by Estrin's scheme, not Horner's: a loop over exp was bound by
-  the latency of Horner's 26 dependent operations (3.6 ns per value; 3.1 this way, and the
-  force kernel about 0.95 of its time; same accuracy, 2026-12-17).
+  the latency of Horner's 26 dependent operations (docs/performance.md).
   Arguments are clamped to [-708, 709]: below, the result is 3.3e-308 instead of an underflow
   to 0 (x = -inf gives 3.3e-308 too); above, it would overflow anyway.
 * ``log(x)`` for normal x > 0: x = m 2^e with m in [sqrt(1/2), sqrt(2)), ln m = 2 atanh(s) with

@@ -1,4 +1,4 @@
-"""The Richardson-Zaki fit recovers a known exponent, and the correlations match physics.md 9."""
+"""The Richardson-Zaki fit recovers a known exponent, and the correlations match docs/model.md §9."""
 
 import json
 import math
@@ -107,7 +107,7 @@ def test_archimedes_number_of_the_paper_bead():
      ("morrison", 0.2691, 538), ("khan_richardson_1987", 0.2673, 535), ("morsi_alexander", 0.2746, 549)],
 )
 def test_terminal_velocity_table_of_physics_section9(law, u_t, Re_t):
-    """physics.md 9 gives u_t to 4 decimals (m/s) and Re_t to 3 digits: tolerances 5e-5 and 0.5."""
+    """docs/model.md §9 gives u_t to 4 decimals (m/s) and Re_t to 3 digits: tolerances 5e-5 and 0.5."""
     got, re = terminal_velocity(2e-3, 2540.0, 1000.0, 1e-6, 9.81, law)
     assert abs(got - u_t) <= 5e-5
     assert abs(re - Re_t) <= 0.5 + 1e-9
@@ -115,7 +115,7 @@ def test_terminal_velocity_table_of_physics_section9(law, u_t, Re_t):
 
 
 def test_schiller_naumann_terminal_velocity_in_lattice_units():
-    # physics.md 9: 0.2717 m/s = 0.010515 lattice (dx/dt = 25.84 m/s)
+    # docs/model.md §9: 0.2717 m/s = 0.010515 lattice (dx/dt = 25.84 m/s)
     u_t, _ = terminal_velocity(2e-3, 2540.0, 1000.0, 1e-6, 9.81)
     assert u_t / (1e-3 / 0.258 / 150e-6) == pytest.approx(0.010515, rel=5e-4)
 
@@ -126,7 +126,7 @@ def test_schiller_naumann_terminal_velocity_in_lattice_units():
      ("khan_richardson_1989", 2.52), ("rowe_1987", 2.46)],
 )
 def test_exponent_correlations_of_physics_section9(key, expected):
-    """physics.md 9 prints n to 2 decimals: tolerance 0.005."""
+    """docs/model.md §9 prints n to 2 decimals: tolerance 0.005."""
     corr = richardson_zaki_correlations()
     assert abs(corr["n"][key] - expected) <= 0.005
 
@@ -135,7 +135,7 @@ def test_correlation_branches_and_limits():
     assert analysis.n_khan_richardson_1989(1.209e5, 0.0197, wall_factor=0.0) == pytest.approx(2.47, abs=0.005)
     assert analysis.n_richardson_zaki_1954(300.0, 0.02) == pytest.approx(4.45 * 300**-0.1, rel=1e-14)
     assert analysis.n_richardson_zaki_1954(543.0, 0.02) == 2.39
-    # physics.md 9: the 200-500 branch at Re_t = 543 would give 2.37
+    # docs/model.md §9: the 200-500 branch at Re_t = 543 would give 2.37
     assert 4.45 * 543**-0.1 == pytest.approx(2.37, abs=0.005)
     assert analysis.n_richardson_zaki_1954(1e-3, 0.0) == pytest.approx(4.65)
     # Stokes limits: GAD -> 5.1, Rowe -> 4.7, KR -> 4.8; inertial limits 2.7, 2.35, 2.4

@@ -97,7 +97,7 @@ def test_duplicate_or_missing_velocity_is_an_error(runs):
 
 
 def test_synthetic_bed_height_and_pressure_drop_match_physics_section9():
-    """physics.md 9: solid height 2.33 cm; phi 0.355/0.212/0.153 (n = 2.4, u_t = 0.2705);
+    """docs/model.md §9: solid height 2.33 cm; phi 0.355/0.212/0.153 (n = 2.4, u_t = 0.2705);
     bed pressure drop 351 Pa."""
     bed = BedProperties()
     assert bed.solid_height == pytest.approx(0.0233, abs=5e-5)

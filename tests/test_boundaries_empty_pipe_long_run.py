@@ -1,4 +1,4 @@
-"""Long verification runs of the empty paper pipe (physics.md 7.2, 7.3, 10 test 17); slow.
+"""Long verification runs of the empty paper pipe (docs/model.md §7.2, 7.3, 10 test 17); slow.
 
 * 100 000 steps (about 9 flow-throughs at Nz = 64): no NaN, Ma < 0.1, rho within 8(1 +- 2 %)
   everywhere, outflow within 1 % of the imposed flux averaged over the second half;
@@ -19,7 +19,7 @@ import pytest
 from solver.boundaries import pipe_fluid, pipe_flow_diagnostics
 
 NU = 9.985e-6
-U = 5.902e-3  # 15.25 cm/s in lattice units (physics.md 8)
+U = 5.902e-3  # 15.25 cm/s in lattice units (docs/model.md §8)
 NZ = 64
 
 

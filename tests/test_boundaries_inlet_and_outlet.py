@@ -1,4 +1,4 @@
-"""Inlet forcing plane and open ends (physics.md 7.2, 7.3, 10 test 17).
+"""Inlet forcing plane and open ends (docs/model.md §7.2, 7.3, 10 test 17).
 
 * After every step, the Guo velocity on the forcing plane equals u_in (ramped) to 1e-10 and
   has no transverse component.

@@ -1,4 +1,4 @@
-"""Staircase pipe and inlet profile (physics.md 7.1, 7.2): the paper's D = 26.2 gives a 28 x 28
+"""Staircase pipe and inlet profile (docs/model.md §7.1, 7.2): the paper's D = 26.2 gives a 28 x 28
 section, axis on the node corner (13.5, 13.5), 540 fluid nodes, R_w = sqrt(540/pi) = 13.11;
 the 8-neighbour profile has 440 nodes at factor 1 and 24/32/16/28 at 0.5/0.625/0.75/0.875,
 mean 0.9417; particle floor z_in = k_in + 0.5, ceiling z_out = Nz - 1.5."""
@@ -17,7 +17,7 @@ def test_paper_pipe_has_540_fluid_nodes_and_area_equivalent_radius():
     assert np.array_equal(g.solid_mask[:, :, 0], ~g.section_fluid)
     assert np.all(g.solid_mask == g.solid_mask[:, :, :1])  # the same section on every layer
     assert (g.inlet_plane, g.particle_floor, g.particle_ceiling) == (1, 1.5, 126.5)
-    # thresholds 13.0 to 13.2 give the same node set (physics.md 7.1)
+    # thresholds 13.0 to 13.2 give the same node set (docs/model.md §7.1)
     for d in (26.0, 26.4):
         assert np.array_equal(stepped_pipe(d, nz=4).section_fluid, g.section_fluid)
 

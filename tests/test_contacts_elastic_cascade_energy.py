@@ -1,14 +1,13 @@
 """An elastic (e = 1), frictionless collision cascade conserves kinetic energy to 1e-6 relative
-once all contacts have opened (physics.md 10 / issue 3).
+once all contacts have opened (docs/model.md §10 / issue 3).
 
 Velocity Verlet is symplectic, but the contact force has a kink at touch (k delta switches on at
 delta = 0), which costs an O((omega_c dt_sub)^2) error per contact entry/exit, depending on where
 in a sub-step the touch falls. Measured here on the 5-bead cradle: 1.4e-4 at N_sub = 10, 6.5e-7 at
 50, 6.4e-7 at 100, 1.8e-7 at 200. The 1e-6 criterion is therefore checked at N_sub = 100, and the
-production default N_sub = 10 is checked to the 1e-3 level that matters for e (physics.md 6)."""
+production default N_sub = 10 is checked to the 1e-3 level that matters for e (docs/model.md §6)."""
 
 import numpy as np
-import pytest
 
 from solver.contacts import PipeWalls
 from solver.particles import ParticleParameters, ParticleState, advance_particles

@@ -1,4 +1,4 @@
-"""Binary head-on collisions without fluid (dry mass), physics.md test 15:
+"""Binary head-on collisions without fluid (dry mass), docs/model.md §10, test 15:
 e = 0.970 +- 0.001, particle-particle t_c = 11.8 +- 0.2 steps, particle-wall t_c = 16.7 +- 0.2."""
 
 import numpy as np
@@ -50,7 +50,7 @@ def test_pair_restitution_independent_of_impact_speed_and_onset_phase():
 
 
 def test_virtual_mass_lengthens_contact():
-    # physics.md 6 table: 12.9 steps with m* = (rho_p + C_M rho_f) V_p
+    # docs/model.md §6 table: 12.9 steps with m* = (rho_p + C_M rho_f) V_p
     params = ParticleParameters(gravity=False)
     e, t_c, _ = collide_pair(params)
     assert abs(t_c - 12.9) <= 0.2
@@ -73,13 +73,13 @@ def test_wall_restitution_and_contact_time():
 
 
 def test_substep_count_controls_accuracy():
-    # too few sub-steps per contact are refused (physics.md 6: t_c/dt_sub >= 10)
+    # too few sub-steps per contact are refused (docs/model.md §6: t_c/dt_sub >= 10)
     with pytest.raises(ValueError, match="dem_substeps"):
         ParticleParameters(mass_model="dry", dem_substeps=0)
     with pytest.warns(UserWarning, match="sub-steps"):
         p1 = ParticleParameters(mass_model="dry", gravity=False, dem_substeps=1)
     e1, _, _ = collide_pair(p1)
-    # N_sub = 1 is measurably worse than N_sub = 10 (physics.md 6 reports 0.9651)
+    # N_sub = 1 is measurably worse than N_sub = 10 for a single onset (docs/model.md §11.22)
     assert abs(e1 - 0.970) > 2e-3
 
 

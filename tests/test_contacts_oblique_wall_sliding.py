@@ -1,4 +1,4 @@
-"""Oblique wall impacts without fluid (dry mass), physics.md test 16 and the tangential spring.
+"""Oblique wall impacts without fluid (dry mass), docs/model.md §10, test 16 and the tangential spring.
 
 Full sliding (tan theta = v_t/v_n = 3 > (7/2) mu (1 + e)): v_t' = v_t - mu (1+e) v_n and
 |omega'| = (5/2) mu (1+e) v_n/r_p, to 1 %. A sticking impact (tan theta = 0.1) exercises the
@@ -36,7 +36,7 @@ def test_full_sliding_impact():
     assert abs(abs(state.angular_velocity[0, 1]) / expected_spin - 1) < 0.01
     # friction opposes the slip (+x): the bead spins with omega_y > 0 (top moves forward)
     assert state.angular_velocity[0, 1] > 0
-    # the sliding analytic answer with the nominal e = 0.97, the figure of physics.md test 16
+    # the sliding analytic answer with the nominal e = 0.97, the figure of docs/model.md §10, test 16
     assert abs(state.velocity[0, 0] / (3 * v_n - mu * 1.97 * v_n) - 1) < 0.01
 
 

@@ -3,7 +3,6 @@ around the beads (``coupling.active_layers``): a coupled bed in a pipe much tall
 bed gives bitwise the same beads and fluid as the passes over the whole column."""
 
 import numpy as np
-import pytest
 
 from conftest import tiny_bed_config
 from solver.config import load_config

@@ -1,4 +1,4 @@
-"""A small fluidized bed through the product path (physics.md 9, tests 18): its momentum and
+"""A small fluidized bed through the product path (docs/model.md §9, tests 18): its momentum and
 volume balances and its health.
 
 1500 beads in a 4 cm pipe at 15.25 cm/s for 1.05 s (7000 steps), averaged over the last 0.6 s
@@ -28,7 +28,7 @@ def bed():
 
 
 def test_pressure_drop_carries_the_buoyant_weight(bed):
-    # physics.md 9: the pressure drop across the bed equals its buoyant weight per area, 3 %
+    # docs/model.md §9: the pressure drop across the bed equals its buoyant weight per area, 3 %
     _, f = bed
     assert f["pressure_drop_over_weight"] == pytest.approx(1.0, abs=0.03), f
 
@@ -44,7 +44,7 @@ def test_inlet_delivers_the_superficial_velocity_through_the_bed(bed):
 
 
 def test_bed_is_fluidized_and_healthy(bed):
-    # physics.md test 18 (smoke): no NaN, Ma < 0.1, rho within 8 (1 +- 2 %) (the watchdog
+    # docs/model.md §10, test 18 (smoke): no NaN, Ma < 0.1, rho within 8 (1 +- 2 %) (the watchdog
     # stops the run otherwise), nu_t/nu within 0-30; the bed has expanded from its packing.
     # Overlaps: test 18 asks delta/r_p < 5 %, which the paper's spring (16.7 N/m, t_c = 1.8 ms)
     # cannot give: a head-on impact at v overlaps v t_c / (pi r_p) = 5.6 % at v = 10 cm/s, and
@@ -60,7 +60,7 @@ def test_bed_is_fluidized_and_healthy(bed):
 
 
 def test_pressure_drop_carries_the_weight_with_the_self_volume_left_out_of_the_hindrance():
-    # the P3.2 switch changes the phi that hinders a bead's drag, not the mixture density of
+    # the §3.2 switch changes the phi that hinders a bead's drag, not the mixture density of
     # its gravity term. Measured 2026-12-16: 0.995 W/A (phi_bed 0.158); when the gravity term
     # also used the reduced phi, the beads weighed (1 - phi_felt)/(1 - phi) more and the
     # paper bed carried 1.044 W/A.

@@ -1,9 +1,9 @@
-"""physics.md test 10: a single bead settling in the quiescent pipe with two-way coupling.
+"""docs/model.md §10, test 10: a single bead settling in the quiescent pipe with two-way coupling.
 
 The bead drags the fluid it falls through, and the distributed-particle model makes it see
-its own volume in the hindrance (P3.2), so its settling speed is biased both ways. With the
-self-volume switch on, the spec asks |v - u_t|/u_t < 10 % against the model's own
-Schiller-Naumann terminal velocity u_t = 0.010515 (physics.md 9); with it off the result is
+its own volume in the hindrance (§3.2), so its settling speed is biased both ways. With the
+self-volume switch on, the test asks |v - u_t|/u_t < 10 % against the model's own
+Schiller-Naumann terminal velocity u_t = 0.010515 (docs/model.md §9); with it off the result is
 reported as well. Measured here: +0.46 % with the switch on, -1.6 % with it off.
 """
 
@@ -13,7 +13,7 @@ import pytest
 from solver.config import load_config
 from solver.simulation import FluidizedBed
 
-TERMINAL_VELOCITY = 0.010515  # lattice units, physics.md 9 / test 9
+TERMINAL_VELOCITY = 0.010515  # lattice units, docs/model.md §9 / test 9
 
 
 def settling_speed(exclude_self_volume, steps=2200, window=400):

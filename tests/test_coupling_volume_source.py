@@ -1,7 +1,7 @@
-"""physics.md test 8: the sign of f_phi and the conservation of mixture volume.
+"""docs/model.md §10, test 8: the sign of f_phi and the conservation of mixture volume.
 
 A slab of particles (phi ~ 0.1) is carried at a prescribed velocity V through a triply periodic
-column, with no coupling forces: only the mass source f_phi = rho/(1-phi) D phi/Dt (P3.1, sign
+column, with no coupling forces: only the mass source f_phi = rho/(1-phi) D phi/Dt (§3.1, sign
 corrected from the paper's eq. 4) tells the fluid that solids move. The mixture volume flux
 q(z) = <(1 - phi) u_z + phi V>_xy must then be uniform in z (to 5 % of phi V); without f_phi, or
 with the paper's sign, q jumps by about phi V at the slab edges. The fluid volume

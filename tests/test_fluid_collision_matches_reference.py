@@ -1,4 +1,4 @@
-"""Operator identity: one fused step equals a direct NumPy transcription of physics.md 1.2-1.4,
+"""Operator identity: one fused step equals a direct NumPy transcription of docs/model.md §1.2-1.4,
 2 and 7.2 (periodic pull streaming, Guo velocity, raw and forcing-corrected Pi^neq, Smagorinsky
 tau_eff from the quadratic, hybrid blend with the central-difference strain of the previous
 velocity, regularized collision with Guo forcing and the mass source), on both lattices and for

@@ -17,7 +17,7 @@ from solver.fluid import FluidSolver
 from solver.lattice import get_lattice
 
 N = 16
-NU_PAPER = 9.985e-6  # physics.md Table 1 scaling: tau_0 - 1/2 = 3 nu = 3.0e-5
+NU_PAPER = 9.985e-6  # docs/model.md §8 (Table 1) scaling: tau_0 - 1/2 = 3 nu = 3.0e-5
 
 
 def wave_viscosity(collision, dtype, steps=80_000, every=500):

@@ -1,7 +1,7 @@
-"""Guo forcing with the first-order non-equilibrium term kept (physics.md 1.3 step 3, 10 test 6):
+"""Guo forcing with the first-order non-equilibrium term kept (docs/model.md §1.3 step 3, 10 test 6):
 in a uniformly forced periodic box the total momentum grows by exactly F per node per step and
 the mass stays constant (1e-12); with a mass source f_phi the step adds exactly f_phi of mass
-and f_phi u of momentum (S^m = f_phi f^eq(1, u), physics.md 3.1)."""
+and f_phi u of momentum (S^m = f_phi f^eq(1, u), docs/model.md §3.1)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Pipe Poiseuille flow in the 540-node staircase section (physics.md 10, test 3): z-periodic,
+"""Pipe Poiseuille flow in the 540-node staircase section (docs/model.md §10, test 3): z-periodic,
 nu = 0.1, G = 1.862e-4, rho = 8. With the area-equivalent radius R_w = 13.11:
 Q = pi G R^4 / (8 rho nu) = 2.70 (within 3 %) and u_max = G R^2/(4 rho nu) (within 5 %)."""
 

@@ -1,9 +1,9 @@
-"""Plane Poiseuille flow (physics.md 10, test 2): a body force G between two half-way
+"""Plane Poiseuille flow (docs/model.md §10, test 2): a body force G between two half-way
 bounce-back walls gives u(x) = G/(2 rho nu) (x - x0)(x0 + H - x) with the walls on the
 half-links (x0 = 1/2 below the first fluid node). Relative L2 error < 1 %.
 
 The walls are normal to x and the flow runs along z (the pipe axis), so the test goes through
-the kernel's contiguous z path; the physics is the same as the spec's walls-in-z layout."""
+the kernel's contiguous z path; the physics is the same as with the walls normal to z."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Shear-wave decay (physics.md 10, test 1): u_x = U sin(2 pi z / N) in a periodic column decays
+"""Shear-wave decay (docs/model.md §10, test 1): u_x = U sin(2 pi z / N) in a periodic column decays
 as exp(-nu k^2 t) with nu = (tau - 1/2)/3 on both D3Q19 and FCHC18 (lambda-form equilibrium).
 N = 32, tau = 0.8. Measured nu within 1 %."""
 

@@ -1,4 +1,4 @@
-"""Smagorinsky consistency on steady plane Couette flow (physics.md 10, test 5): walls normal to
+"""Smagorinsky consistency on steady plane Couette flow (docs/model.md §10, test 5): walls normal to
 x, the top wall (half-way bounce-back with Ladd's moving-wall term) at speed U_w along z.
 With C_S = 0.1 and the strain taken from the local Pi^neq, the eddy viscosity must equal
 (C_S Delta)^2 |S| = 0.01 U_w/H to 1 %, the slope must be U_w/H (1 %) and the profile linear.

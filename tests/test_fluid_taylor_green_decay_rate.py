@@ -1,4 +1,4 @@
-"""Taylor-Green vortex (physics.md 10, test 4): the 2-D mode u_a = U0 sin(k a) cos(k b),
+"""Taylor-Green vortex (docs/model.md §10, test 4): the 2-D mode u_a = U0 sin(k a) cos(k b),
 u_b = -U0 cos(k a) sin(k b) in a periodic N x N box, k = 2 pi / N, U0 = 0.01, tau = 0.8:
 kinetic energy decays as exp(-4 nu k^2 t) (0.01542 per step at N = 32). Rate error < 1 % and
 falling roughly as N^-2; with LES on, the decay is at least as fast and monotonic.
@@ -7,7 +7,6 @@ The mode lies in the x-z plane (ny = 1) so the box runs on the kernel's z-contig
 spec's x-y orientation is the same problem rotated."""
 
 import numpy as np
-import pytest
 
 from solver.fluid import FluidSolver
 

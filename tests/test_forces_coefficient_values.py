@@ -1,4 +1,4 @@
-"""Closure coefficients reproduce physics.md test 13 and their analytic low-Reynolds limits."""
+"""Closure coefficients reproduce docs/model.md §10, test 13 and their analytic low-Reynolds limits."""
 
 import math
 
@@ -8,7 +8,7 @@ import pytest
 from solver import forces
 from solver.particles import ParticleParameters, ParticleState
 
-# physics.md 10.13 values are given to 5 significant digits.
+# docs/model.md §10.13 values are given to 5 significant digits.
 REL = 5e-5
 
 
@@ -25,7 +25,7 @@ def test_mei_correction_value():
 
 
 def test_mei_correction_capped_at_one_beyond_fit():
-    # Re_p > 40 branch 0.0524 sqrt(Re_S/2) exceeds 1 for Re_S > 728: capped [D] (physics.md 4.2)
+    # Re_p > 40 branch 0.0524 sqrt(Re_S/2) exceeds 1 for Re_S > 728: capped (docs/model.md §4.2)
     assert forces.mei_lift_correction(200.0, 2000.0) == 1.0
     assert forces.mei_lift_correction(200.0, 100.0) == pytest.approx(0.0524 * math.sqrt(50.0), rel=1e-12)
 
@@ -41,7 +41,7 @@ def test_rotational_drag_coefficient_matches_table(re_r, expected):
 
 
 def test_rotational_drag_branches_meet_at_32():
-    # physics.md 5: the two branches agree at Re_R = 32 to within 0.2 %
+    # docs/model.md §5: the two branches agree at Re_R = 32 to within 0.2 %
     low = 64.0 * math.pi / 32.0
     high = 12.9 / math.sqrt(32.0) + 128.4 / 32.0
     assert forces.rotational_drag_coefficient(32.0) == pytest.approx(low, rel=1e-14)
@@ -62,7 +62,7 @@ def test_drag_regimes_and_product_form():
         assert forces.drag_coefficient_times_slip(slip, r, nu) == pytest.approx(
             forces.drag_coefficient(re) * slip, rel=1e-12
         )
-    # Schiller-Naumann switch at Re = 0.5 jumps by 0.15 * 0.5^0.687 = 9 % (physics.md 4.1)
+    # Schiller-Naumann switch at Re = 0.5 jumps by 0.15 * 0.5^0.687 = 9 % (docs/model.md §4.1)
     jump = forces.drag_coefficient(0.5) / forces.drag_coefficient(0.5 - 1e-12) - 1
     assert jump == pytest.approx(0.15 * 0.5**0.687, rel=1e-6)
     assert forces.drag_coefficient(1000.0) == 0.44

@@ -74,7 +74,7 @@ def test_rotation_lift_term_is_the_oesterle_bui_dinh_closure():
         re_p = d * slip / params.viscosity
         re_r = d * d * rotation / params.viscosity
         c_lr = forces.oesterle_bui_dinh_lift_coefficient(re_p, re_r)
-        # 3/8 rho_f C_LR |du| / |Omega| (Omega x du) per unit volume (physics.md 4.3)
+        # 3/8 rho_f C_LR |du| / |Omega| (Omega x du) per unit volume (docs/model.md §4.3)
         expected = (3.0 / (8.0 * params.radius) * params.fluid_density * c_lr * slip / rotation
                     * np.cross(omega, du))
         np.testing.assert_allclose(out.particle_force[p], params.volume * expected, rtol=REL,

@@ -1,4 +1,4 @@
-"""Hindered-drag closure implies the Richardson-Zaki exponent of physics.md 4.1 / test 11.
+"""Hindered-drag closure implies the Richardson-Zaki exponent of docs/model.md §4.1 / test 11.
 
 1-D homogeneous bed, no lattice: the drag balances the hindered buoyant weight,
 f_D(du, phi) = (1 - phi)(rho_p - rho_f) g, solved for the interstitial slip du; the superficial
@@ -31,5 +31,5 @@ def fitted_exponent(drag_form, params=ParticleParameters()):
 
 @pytest.mark.parametrize("drag_form, expected", [("DF", 2.58), ("paper", 3.58), ("mixed", 2.38)])
 def test_richardson_zaki_exponent_of_each_drag_form(drag_form, expected):
-    # physics.md test 11 / table 4.1, tolerance 0.01. (Measured: 2.574, 3.574, 2.376.)
+    # docs/model.md §10, test 11 / table 4.1, tolerance 0.01. (Measured: 2.574, 3.574, 2.376.)
     assert abs(fitted_exponent(drag_form) - expected) <= 0.01

@@ -1,7 +1,6 @@
 """Each force switch removes exactly its term; F_h differs from the equation-of-motion force by
-gravity and the added-mass terms of physics.md 3.4/4; phi is clipped at 0.62 and counted."""
+gravity and the added-mass terms of docs/model.md §3.4/4; phi is clipped at 0.62 and counted."""
 
-import math
 
 import numpy as np
 import pytest
@@ -75,7 +74,7 @@ def test_back_coupling_force_excludes_gravity_and_adds_added_mass_reaction():
 
 
 def test_gravity_uses_the_mixture_phi_and_the_drag_the_hindrance_phi():
-    # physics.md 4: (rho_p - rho_bar) g with rho_bar of the whole local suspension; the
+    # docs/model.md §4: (rho_p - rho_bar) g with rho_bar of the whole local suspension; the
     # self-volume switch changes only the phi the drag is hindered by
     case = _case()
     state, u, w, a, phi = case

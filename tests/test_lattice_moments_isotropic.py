@@ -1,4 +1,4 @@
-"""Lattice constants (physics.md 10, test 1): sum w = 1; odd moments vanish; second moment
+"""Lattice constants (docs/model.md §10, test 1): sum w = 1; odd moments vanish; second moment
 c_s^2 delta; fourth moment lambda (delta delta + ...), on D3Q19 and FCHC18; the moments of f^eq
 are rho, rho u and rho c_s^2 I + rho u u + rho u.u (1/2 - c_s^4/(2 lambda)) I. Tolerance 1e-14."""
 
@@ -37,7 +37,7 @@ def test_lattice_constants_match_the_spec_table():
     assert (FCHC18.q, FCHC18.cs2, FCHC18.lam, FCHC18.has_rest) == (18, 1 / 2, 1 / 6, False)
     assert FCHC18.weight_axis == 1 / 12 and FCHC18.weight_diagonal == 1 / 24
     assert abs(FCHC18.kappa - 1 / 3) < TOL and abs(D3Q19.kappa - 1 / 3) < TOL
-    # FCHC18 is the lattice where lambda differs from c_s^4 (physics.md 1.1)
+    # FCHC18 is the lattice where lambda differs from c_s^4 (docs/model.md §1.1)
     assert abs(FCHC18.lam - FCHC18.cs2 ** 2) > 0.05
 
 

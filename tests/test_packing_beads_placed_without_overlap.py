@@ -22,7 +22,7 @@ def test_paper_bed_is_placeable():
     radial = np.hypot(x[:, 0] - walls.axis_x, x[:, 1] - walls.axis_y)
     assert radial.max() <= walls.radius - R_P
     assert x[:, 2].min() >= walls.z_floor + R_P
-    # solid volume = 6.0 lattice units of pipe height (physics.md 9); at phi = 0.3 ~ 20 cells
+    # solid volume = 6.0 lattice units of pipe height (docs/model.md §9); at phi = 0.3 ~ 20 cells
     solid_height = 45000 * 4 / 3 * math.pi * R_P**3 / (math.pi * walls.radius**2)
     assert solid_height == pytest.approx(6.0, abs=0.05)
     top = x[:, 2].max() - walls.z_floor

@@ -1,5 +1,5 @@
 """Spin-down in quiescent fluid: omega decays as exp(-k_spin t) with
-k_spin = 15 nu rho_f/(rho_p r_p^2) = 8.858e-4 per step (physics.md test 14, 0.5 %)."""
+k_spin = 15 nu rho_f/(rho_p r_p^2) = 8.858e-4 per step (docs/model.md §10, test 14, 0.5 %)."""
 
 import numpy as np
 

@@ -1,5 +1,5 @@
 """One-way coupling: a single bead in quiescent fluid reaches the Schiller-Naumann terminal
-velocity u_t = 0.010515 lattice (physics.md test 9, 0.1 %), through the production loop
+velocity u_t = 0.010515 lattice (docs/model.md §10, test 9, 0.1 %), through the production loop
 fluid_particle_forces -> advance_particles."""
 
 import numpy as np
@@ -16,7 +16,7 @@ def test_single_bead_reaches_terminal_velocity():
     state = ParticleState([[13.5, 13.5, 100.0]])
     zero = np.zeros((1, 3))
     phi = np.zeros(1)
-    # relaxation time with virtual mass ~ 366 steps (physics.md 8): 3000 steps = 8 e-foldings
+    # relaxation time with virtual mass ~ 366 steps (docs/model.md §8): 3000 steps = 8 e-foldings
     for _ in range(3000):
         f = fluid_particle_forces(state, params, zero, zero, zero, phi)
         advance_particles(state, params, walls, f.particle_force, f.fluid_torque)

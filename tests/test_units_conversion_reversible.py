@@ -52,7 +52,7 @@ def test_derived_units_are_consistent(lp):
 
 
 def test_density_to_pressure_uses_sound_speed(lp):
-    # physics.md 9: 351 Pa = 4.21e-3 lattice = c_s^2 * 0.0126 on D3Q19
+    # docs/model.md §9: 351 Pa = 4.21e-3 lattice = c_s^2 * 0.0126 on D3Q19
     lp0 = load_config().lattice()
     p = units.density_to_si_pressure(lp0.rho_f + 0.0126, lp0)
     assert p == pytest.approx(351.0, rel=3e-3)

@@ -1,8 +1,8 @@
-"""Momentum and volume balance of a small fluidized bed (issues 4, 18; physics.md 9, 10).
+"""Momentum and volume balance of a small fluidized bed (issues 4, 18; docs/model.md §9, 10).
 
 Runs a 1500-bead bed in a 4 cm pipe at 15.25 cm/s through the product path (``solver.run``)
 and prints, from its result file: the pressure drop across the bed against the beads'
-buoyant weight per area (physics.md 9: equal within 3 % once steady), the wall friction that
+buoyant weight per area (docs/model.md §9: equal within 3 % once steady), the wall friction that
 was subtracted, and the superficial velocity the inlet delivers above the bed and inside it.
 
     python verification/bed_momentum_balance.py [--steps-scale 1.0]
@@ -22,7 +22,7 @@ from solver.simulation import run
 def momentum_balance_config(scale=1.0, exclude_self_volume=False, velocity=0.1525, count=1500,
                             ramp_time=0.1, precision="float64"):
     """1500 beads, 4 cm pipe (10.3 cells), 12 cm tall, 15.25 cm/s; averages over the last 4/7
-    of ``1.05 * scale`` s. ``exclude_self_volume``: the P3.2 switch. ``velocity`` (m/s),
+    of ``1.05 * scale`` s. ``exclude_self_volume``: the docs/model.md §3.2 switch. ``velocity`` (m/s),
     ``count`` and ``ramp_time`` (s) change the bed (the dense case: 4000 beads at 6 cm/s);
     ``precision`` is the fluid's (numerics.precision)."""
     duration = 1.05 * scale
