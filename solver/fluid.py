@@ -83,31 +83,44 @@ CLOSURE_ZERO_GRADIENT = 1
 _FASTMATH = False
 
 
+@njit(cache=True, inline="always")
+def _source_index(index, shift, size, periodic):
+    """(index - shift, inside): wrapped on a periodic axis; outside a non-periodic one the
+    unwrapped index and inside = False (the source is a wall: bounce-back)."""
+    source = index - shift
+    if source < 0 or source >= size:
+        if periodic:
+            return source % size, True
+        return source, False
+    return source, True
+
+
+@njit(cache=True, inline="always")
+def _neighbour(index, step, size, periodic, one, zero):
+    """(index + step, weight) for step +-1, for the finite-difference strain: wrapped on a
+    periodic axis; past a wall-less edge the node itself with weight 0 (one-sided difference)."""
+    neighbour = index + step
+    if neighbour >= size:
+        if periodic:
+            return 0, one
+        return index, zero
+    if neighbour < 0:
+        if periodic:
+            return size - 1, one
+        return index, zero
+    return neighbour, one
+
+
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _gather_one(f_src, solid, column_class, wall_u, has_wall_u, c, w, opp, q, i, j, k, pflags, prm):
     """Post-streaming population q at node (i, j, k): pull from (i, j, k) - c_q, half-way
     bounce-back f_q = f*_opp(q)(x) (+ 2 w rho0 c.u_w / c_s^2 for a moving wall) where the source
     is solid or outside a non-periodic axis. Scalar; used at block edges and for the closures."""
     nx, ny, nz = solid.shape
-    si = i - c[q, 0]
-    sj = j - c[q, 1]
-    sk = k - c[q, 2]
-    inside = True
-    if si < 0 or si >= nx:
-        if pflags[0]:
-            si = si % nx
-        else:
-            inside = False
-    if sj < 0 or sj >= ny:
-        if pflags[1]:
-            sj = sj % ny
-        else:
-            inside = False
-    if sk < 0 or sk >= nz:
-        if pflags[2]:
-            sk = sk % nz
-        else:
-            inside = False
+    si, inside_i = _source_index(i, c[q, 0], nx, pflags[0])
+    sj, inside_j = _source_index(j, c[q, 1], ny, pflags[1])
+    sk, inside_k = _source_index(k, c[q, 2], nz, pflags[2])
+    inside = inside_i and inside_j and inside_k
     if inside and not solid[si, sj, sk]:
         return f_src[q, si, sj, sk]
     value = f_src[opp[q], i, j, k]
@@ -238,38 +251,10 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
             j = columns[ci, 1]
             own_class = column_class[i, j]
             # neighbour columns for the finite-difference strain; weight 0 outside a wall-less edge
-            ip = i + 1
-            im = i - 1
-            jp = j + 1
-            jm = j - 1
-            wxp = one
-            wxm = one
-            wyp = one
-            wym = one
-            if ip >= nx:
-                if pflags[0]:
-                    ip = 0
-                else:
-                    ip = i
-                    wxp = zero
-            if im < 0:
-                if pflags[0]:
-                    im = nx - 1
-                else:
-                    im = i
-                    wxm = zero
-            if jp >= ny:
-                if pflags[1]:
-                    jp = 0
-                else:
-                    jp = j
-                    wyp = zero
-            if jm < 0:
-                if pflags[1]:
-                    jm = ny - 1
-                else:
-                    jm = j
-                    wym = zero
+            ip, wxp = _neighbour(i, 1, nx, pflags[0], one, zero)
+            im, wxm = _neighbour(i, -1, nx, pflags[0], one, zero)
+            jp, wyp = _neighbour(j, 1, ny, pflags[1], one, zero)
+            jm, wym = _neighbour(j, -1, ny, pflags[1], one, zero)
             uin_column = zero
             if has_inlet:
                 uin_column = u_in[i, j] * ramp
@@ -286,19 +271,9 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                 for q in range(nq):
                     row = R_FIN + q + row_offset
                     cz = c[q, 2]
-                    si = i - c[q, 0]
-                    sj = j - c[q, 1]
-                    inside = True
-                    if si < 0 or si >= nx:
-                        if pflags[0]:
-                            si = si % nx
-                        else:
-                            inside = False
-                    if sj < 0 or sj >= ny:
-                        if pflags[1]:
-                            sj = sj % ny
-                        else:
-                            inside = False
+                    si, inside_i = _source_index(i, c[q, 0], nx, pflags[0])
+                    sj, inside_j = _source_index(j, c[q, 1], ny, pflags[1])
+                    inside = inside_i and inside_j
                     src_class = 1
                     if inside:
                         src_class = column_class[si, sj]
@@ -493,22 +468,8 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                         if kk >= lo and kk < hi:
                             continue
                         k = k0 + kk
-                        kp = k + 1
-                        km = k - 1
-                        cp = one
-                        cm = one
-                        if kp >= nz:
-                            if pflags[2]:
-                                kp = 0
-                            else:
-                                kp = k
-                                cp = zero
-                        if km < 0:
-                            if pflags[2]:
-                                km = nz - 1
-                            else:
-                                km = k
-                                cm = zero
+                        kp, cp = _neighbour(k, 1, nz, pflags[2], one, zero)
+                        km, cm = _neighbour(k, -1, nz, pflags[2], one, zero)
                         cp = cp * fl_col[kp]
                         cm = cm * fl_col[km]
                         gz = one - half * cp * cm
