@@ -2,13 +2,16 @@
 
     fluidbed run CONFIG.yaml --out RUN.nc [--set section.key=value ...] [--threads N]
     fluidbed check CONFIG.yaml [--set ...]     # validate and print the lattice parameters
+    fluidbed compare RESULTS/ --reference FOLDER [--json FILE]  # a campaign against a reference
 
 Exit status: 0 success; 2 invalid input (one line on stderr naming the key, the value and the
 limit, or the damaged checkpoint and ``--restart``, before any compute); 3 the run went unstable
 (the watchdog's message says when and where); 4 another run is writing the same ``--out`` (its
 process id is named); 5 a checkpoint or the result could not be written (the path and the
 cause are named; the last good checkpoint stays, and rerunning resumes from it); 128 + N
-stopped by signal N (a checkpoint was written); 1 any other failure.
+stopped by signal N (a checkpoint was written); 6 ``compare``: the campaign disagrees with the
+reference (the table names each point beyond ``--max-deviation`` standard errors); 1 any other
+failure.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ EXIT_INVALID = 2
 EXIT_UNSTABLE = 3
 EXIT_LOCKED = 4
 EXIT_WRITE_FAILED = 5
+EXIT_DISAGREES = 6
 #: the log line of `fluidbed run` and of the workflow's scripts
 LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
 
@@ -55,7 +59,36 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("config")
     check.add_argument("--set", dest="overrides", action="append", default=[],
                        metavar="SECTION.KEY=VALUE")
+
+    compare = sub.add_parser("compare", help="compare a finished campaign with a reference campaign")
+    compare.add_argument("results", help="the campaign's results folder (summary.nc, richardson_zaki.json)")
+    compare.add_argument("--reference", required=True,
+                         help="the reference campaign's folder (summary.nc, richardson_zaki.json)")
+    compare.add_argument("--max-deviation", type=float, default=3.0,
+                         help="largest |difference| in combined standard errors that agrees (default 3)")
+    compare.add_argument("--json", default=None, help="also write the comparison as JSON here")
     return parser
+
+
+def _compare(args) -> int:
+    import json
+
+    from .atomic import atomic_write
+    from .reference import compare_campaigns, format_comparison
+
+    try:
+        result = compare_campaigns(args.results, args.reference, args.max_deviation)
+        if args.json:
+            with atomic_write(args.json, "comparison") as tmp:
+                tmp.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    except Exception as exc:  # noqa: BLE001 - the user's errors in one line, bugs as they are
+        status = user_error_status(exc)
+        if status is None:
+            raise
+        print(f"fluidbed: error: {exc}", file=sys.stderr)
+        return status
+    print(format_comparison(result))
+    return 0 if result["agrees"] else EXIT_DISAGREES
 
 
 def _configure_logging(quiet: bool) -> None:
@@ -96,6 +129,8 @@ def script_logging(log_path) -> None:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if args.command == "compare":
+        return _compare(args)
     # imported after parsing so that `--help` and usage errors answer at once
     from .config import load_config
     from .errors import ConfigError
