@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .lattice import get_lattice
+from .lattice import REFERENCE_DENSITY, get_lattice
 
 __all__ = ["PipeGeometry", "section_size", "section_fluid_mask", "stepped_pipe", "inlet_profile", "InletForcing", "Outlet", "pipe_fluid",
            "pipe_flow_diagnostics",
@@ -171,7 +171,7 @@ class Outlet:
     rho_0 = 8); "zero_gradient" copies the unknown populations from k = nz - 2 (paper literal)."""
 
     closure: str = "extrapolation"
-    density: float = 8.0
+    density: float = REFERENCE_DENSITY
 
     def __post_init__(self):
         _check_closure("outlet closure", self.closure)
@@ -189,7 +189,7 @@ def pipe_fluid(viscosity, superficial_velocity, diameter=PAPER_PIPE_DIAMETER, nz
     geometry = stepped_pipe(diameter, nz)
     inlet = InletForcing.for_pipe(geometry, superficial_velocity, closure=inlet_closure,
                                   ramp_steps=ramp_steps, lattice=solver_kwargs.get("lattice", "D3Q19"))
-    outlet = Outlet(closure=outlet_closure, density=solver_kwargs.get("density", 8.0))
+    outlet = Outlet(closure=outlet_closure, density=solver_kwargs.get("density", REFERENCE_DENSITY))
     fluid = FluidSolver(geometry.solid_mask, viscosity, inlet=inlet, outlet=outlet,
                         periodic=(False, False, False), **solver_kwargs)
     return fluid, geometry

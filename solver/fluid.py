@@ -34,7 +34,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .lattice import MOVING_VELOCITIES, Lattice, get_lattice
+from .lattice import MOVING_VELOCITIES, REFERENCE_DENSITY, Lattice, get_lattice
 from .prefetch import CACHE_LINE_BYTES, prefetch_read
 
 __all__ = ["FluidSolver", "COLLISIONS", "fused_step"]
@@ -780,7 +780,7 @@ class FluidSolver:
 
     def __init__(self, solid_mask, viscosity, lattice="D3Q19", collision="hybrid",
                  smagorinsky_constant=0.1, hybrid_sigma=0.99, periodic=(False, False, False),
-                 inlet=None, outlet=None, density=8.0, initial_velocity=None, wall_velocity=None,
+                 inlet=None, outlet=None, density=REFERENCE_DENSITY, initial_velocity=None, wall_velocity=None,
                  dtype=np.float64, threads=None):
         self.lattice: Lattice = get_lattice(lattice)
         lat = self.lattice

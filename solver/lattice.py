@@ -26,7 +26,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Lattice", "MOVING_VELOCITIES", "D3Q19", "FCHC18", "get_lattice", "LATTICE_NAMES"]
+__all__ = ["Lattice", "MOVING_VELOCITIES", "D3Q19", "FCHC18", "get_lattice", "LATTICE_NAMES",
+           "REFERENCE_DENSITY"]
+
+#: The lattice fluid density rho_0 (Derksen's convention; every force scales with it, so results
+#: do not depend on it: docs/model.md §1.2, §8).
+REFERENCE_DENSITY = 8.0
 
 # The 18 moving velocities, paired so that opposite(m) = m ^ 1: 6 axis vectors, then the 12
 # face diagonals grouped by plane (xy, xz, yz).

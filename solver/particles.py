@@ -31,8 +31,12 @@ from numba import njit, prange
 
 from . import contacts
 from .forces import DRAG_FORM_CODES
+from .lattice import REFERENCE_DENSITY
 
 logger = logging.getLogger(__name__)
+
+#: Added-mass coefficient C_M of a sphere in the particle equation (paper eq. 7; docs/model.md §4.4).
+ADDED_MASS_COEFFICIENT = 0.5
 
 # docs/model.md §6: a contact must be resolved by at least 10 sub-steps (error). Below 20 single
 # collisions miss the restitution by up to 1 % (tests/test_contacts_head_on_restitution.py:
@@ -69,12 +73,12 @@ class ParticleParameters:
 
     radius: float = 0.258
     particle_density: float = 20.32
-    fluid_density: float = 8.0
+    fluid_density: float = REFERENCE_DENSITY
     viscosity: float = 9.985e-6
     normal_stiffness: float = 0.0516
     restitution: float = 0.97
     friction: float = 0.3
-    added_mass_coefficient: float = 0.5
+    added_mass_coefficient: float = ADDED_MASS_COEFFICIENT
     gravity_acceleration: tuple = (0.0, 0.0, -5.695e-5)
     drag: bool = True
     shear_lift: bool = True

@@ -38,12 +38,10 @@ from .boundaries import MAX_INLET_MACH, inlet_profile, section_fluid_mask, secti
 from .contacts import contact_time, normal_damping
 from .errors import ConfigError
 from .fluid import MIN_BGK_TAU
-from .lattice import get_lattice
-from .particles import MIN_STEPS_PER_CONTACT
+from .lattice import REFERENCE_DENSITY, get_lattice
+from .particles import ADDED_MASS_COEFFICIENT, MIN_STEPS_PER_CONTACT
 
 __all__ = [
-    "LATTICE_FLUID_DENSITY",
-    "ADDED_MASS_COEFFICIENT",
     "INLET_PLANE",
     "MAX_PACKING_FRACTION",
     "LatticeParameters",
@@ -73,10 +71,6 @@ __all__ = [
     "to_lattice_stiffness",
 ]
 
-#: Lattice fluid density rho_f (docs/model.md §1.2, Derksen's convention).
-LATTICE_FLUID_DENSITY = 8.0
-#: Added-mass coefficient C_M of eq. 7 (docs/model.md §4).
-ADDED_MASS_COEFFICIENT = 0.5
 #: Index of the inlet forcing plane k_in (docs/model.md §7.2).
 INLET_PLANE = 1
 #: Largest solids volume fraction the beads may occupy in the pipe volume above the inlet.
@@ -255,7 +249,7 @@ def lattice_parameters(cfg: Any) -> LatticeParameters:
     """Convert a validated SI :class:`~solver.config.Config` to :class:`LatticeParameters`."""
     dx, diameter_cells, n, nz = _grid(cfg)
     dt = cfg.numerics.time_step
-    mass_unit = cfg.fluid.density * dx**3 / LATTICE_FLUID_DENSITY
+    mass_unit = cfg.fluid.density * dx**3 / REFERENCE_DENSITY
     fluid_nodes = int(section_fluid_mask(n, diameter_cells).sum())
     _, profile_mean = inlet_profile(section_fluid_mask(n, diameter_cells))
     lattice = get_lattice(cfg.numerics.lattice)
@@ -263,7 +257,7 @@ def lattice_parameters(cfg: Any) -> LatticeParameters:
     nu = cfg.fluid.kinematic_viscosity * dt / dx**2
     U = cfg.inlet.superficial_velocity * dt / dx
     u0 = U / profile_mean
-    rho_f = LATTICE_FLUID_DENSITY
+    rho_f = REFERENCE_DENSITY
     rho_p = rho_f * cfg.particles.density / cfg.fluid.density
     r_p = cfg.numerics.particle_radius_cells
     V_p = 4.0 / 3.0 * math.pi * r_p**3
