@@ -2,7 +2,7 @@
 # fitted to the Richardson-Zaki law (Kroll-Rabotin et al., Figure 2).
 #
 #   snakemake -j2                                # the paper's campaign (config/config.yaml)
-#   snakemake -j2 --configfile config/quick.yaml # the same, small: minutes (CI)
+#   snakemake -j2 --configfile config/smoke.yaml # a smoke test of the pipeline: a minute (CI)
 #   snakemake --report report.html               # figures with captions, after a run
 #
 # docs/workflow.md describes the results, timings and how to change the campaign.

@@ -5,7 +5,7 @@
 # Checked against workflow/schemas/config.schema.yaml (which documents every key).
 #
 #   snakemake -j2                   # this campaign (hours: docs/workflow.md)
-#   snakemake -j2 --configfile config/quick.yaml   # the same, small (minutes)
+#   snakemake -j2 --configfile config/smoke.yaml   # a smoke test of the pipeline (a minute)
 
 # run configuration shared by every run (SI; docs/config.md lists its keys)
 base_config: config/paper.yaml

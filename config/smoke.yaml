@@ -8,7 +8,6 @@
 # spacing and time step stay the paper's; 500 beads in a 3.1 cm (8-cell) pipe, 0.8 s each.
 # The bed is a few bead layers deep and has not reached a steady state by 0.8 s, so the fitted
 # n means nothing: richardson_zaki.json and the fluidization figure say so (`purpose`).
-# For a campaign in minutes whose n is a result, use config/quick.yaml.
 
 purpose: smoke test
 

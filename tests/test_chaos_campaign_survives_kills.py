@@ -1,6 +1,6 @@
 """A campaign SIGKILLed at random moments, Snakemake and its jobs together, and resumed after
 each kill ends with the summary and verdict of an uninterrupted campaign (issue 24): the small
-case of verification/chaos_campaign.py, three kills of a three-velocity quick campaign."""
+case of verification/chaos_campaign.py, three kills of a three-velocity smoke campaign."""
 
 import json
 import sys

@@ -24,7 +24,7 @@ def test_workflow_is_lint_clean(workdir):
     assert "Congratulations, your workflow is in a good condition!" in output, output
 
 
-@pytest.mark.parametrize("campaign", ["config/config.yaml", "config/quick.yaml", "config/smoke.yaml"])
+@pytest.mark.parametrize("campaign", ["config/config.yaml", "config/smoke.yaml"])
 def test_shipped_campaigns_pass_the_schema_and_the_solver_checks(workdir, campaign):
     result = snakemake(workdir, "-n", "--configfile", campaign)
     assert "simulate" in result.stdout
