@@ -82,11 +82,7 @@ def _compare(args) -> int:
             with atomic_write(args.json, "comparison") as tmp:
                 tmp.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     except Exception as exc:  # noqa: BLE001 - the user's errors in one line, bugs as they are
-        status = user_error_status(exc)
-        if status is None:
-            raise
-        print(f"fluidbed: error: {exc}", file=sys.stderr)
-        return status
+        return _told_in_one_line(exc)
     print(format_comparison(result))
     return 0 if result["agrees"] else EXIT_DISAGREES
 
@@ -105,6 +101,15 @@ def user_error_status(exc: BaseException) -> int | None:
         if isinstance(exc, kinds):
             return status
     return None
+
+
+def _told_in_one_line(exc: BaseException) -> int:
+    """Print a user's error in one line and return its exit status; re-raise a bug."""
+    status = user_error_status(exc)
+    if status is None:
+        raise exc
+    print(f"fluidbed: error: {exc}", file=sys.stderr)
+    return status
 
 
 def script_logging(log_path) -> None:
@@ -164,11 +169,7 @@ def main(argv=None) -> int:
         print(f"fluidbed: unstable: {exc}", file=sys.stderr)
         return EXIT_UNSTABLE
     except Exception as exc:  # noqa: BLE001 - the user's errors in one line, bugs as they are
-        status = user_error_status(exc)
-        if status is None:
-            raise
-        print(f"fluidbed: error: {exc}", file=sys.stderr)
-        return status
+        return _told_in_one_line(exc)
     return 0
 
 
