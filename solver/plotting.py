@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -234,6 +235,11 @@ def _default_references(bed: Any, literature: Any) -> list[dict[str, Any]]:
 
 # --------------------------------------------------------------------------------------
 # Profiles
+def _legend_outside(ax) -> None:
+    """The legend right of the axes, where it cannot cover data (save_figure trims to it)."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+
+
 def _run_colors(count: int):
     cmap = matplotlib.colormaps["viridis"]
     return [cmap(x) for x in np.linspace(0.0, 0.9, max(count, 1))]
@@ -273,7 +279,7 @@ def plot_axial_profiles(summary: xr.Dataset, path: str | os.PathLike | None = No
     ax.set_xlim(0.0, None)
     ax.set_xlabel(r"Section-averaged solids fraction $\varphi$ (-)")
     ax.set_ylabel("Height above the inlet $z$ (cm)")
-    ax.legend(loc="upper right")
+    _legend_outside(ax)
     save_figure(fig, path)
     return fig
 
@@ -318,16 +324,24 @@ def plot_radial_profiles(summary: xr.Dataset, path: str | os.PathLike | None = N
         edges = np.concatenate([[0.0], 0.5 * (r[:-1] + r[1:]), [r[-1] + 0.5 * (r[-1] - r[-2]) if r.size > 1 else 2 * r[-1]]])
     area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
     fig, (ax_abs, ax_rel) = _new_figure(6.4, 2.9, ncols=2)
+    empty_bins = 0
     for color, U in zip(_run_colors(len(velocities)), velocities):
         rows = _bed_rows(summary, U)
         if not rows.any():
             continue
         field = da.sel({analysis.SUMMARY_DIMENSION: U}).transpose("z", "r").values[rows]
-        profile = np.nanmean(field, axis=0)
-        mean = np.nansum(profile * area) / np.sum(area[np.isfinite(profile)])
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a bin with no fluid node: all NaN
+            profile = np.nanmean(field, axis=0)
+        held = np.isfinite(profile)  # bins that hold a fluid node: the line joins them only
+        empty_bins = int(np.count_nonzero(~held))
+        mean = np.sum(profile[held] * area[held]) / np.sum(area[held])
         label = f"U = {_CM * U:.2f} cm/s"
-        ax_abs.plot(_CM * r, profile, "o-", color=color, markersize=3, label=label)
-        ax_rel.plot(_CM * r, profile / mean, "o-", color=color, markersize=3, label=label)
+        ax_abs.plot(_CM * r[held], profile[held], "o-", color=color, markersize=3, label=label)
+        ax_rel.plot(_CM * r[held], profile[held] / mean, "o-", color=color, markersize=3, label=label)
+    if empty_bins:
+        ax_abs.text(0.02, 0.02, f"{empty_bins} of {r.size} radial bins hold no fluid node: left out",
+                    transform=ax_abs.transAxes, fontsize=6.5, color="0.35")
     ax_rel.axhline(1.0, color="0.5", linewidth=0.6)
     for ax in (ax_abs, ax_rel):
         ax.set_xlabel("Radial position $r$ (cm)")
@@ -335,7 +349,7 @@ def plot_radial_profiles(summary: xr.Dataset, path: str | os.PathLike | None = N
     ax_abs.set_ylabel(r"Bed-averaged solids fraction $\varphi$ (-)")
     ax_abs.set_ylim(0.0, None)
     ax_rel.set_ylabel(r"$\varphi(r)$ / section mean (-)")
-    ax_rel.legend(loc="lower right")
+    _legend_outside(ax_rel)
     save_figure(fig, path)
     return fig
 

@@ -74,6 +74,29 @@ def test_fluidization_figure_from_points_and_a_fit_object(tmp_path, summary):
     assert any("not fitted" in t for t in _texts(fig)[2])
 
 
+def _legend_clear_of_the_axes(fig, ax):
+    fig.canvas.draw()
+    legend = ax.get_legend().get_window_extent()
+    return legend.x0 >= ax.get_window_extent().x1
+
+
+def test_radial_bins_without_a_fluid_node_are_left_out_and_named(summary):
+    holed = summary.copy(deep=True)
+    holed["solids_fraction"][:, :, [0, 2]] = np.nan  # a small pipe: two rings hold no node
+    fig = plotting.plot_radial_profiles(holed)
+    ax_abs, ax_rel = fig.axes[:2]
+    for ax in (ax_abs, ax_rel):
+        for line in ax.get_lines()[:len(VELOCITIES)]:
+            assert np.isfinite(line.get_ydata()).all() and len(line.get_ydata()) == holed.r.size - 2
+    assert any("2 of" in text and "no fluid node" in text for text in _figure_texts(fig))
+    assert _legend_clear_of_the_axes(fig, ax_rel)
+
+
+def test_profile_legends_never_cover_data(summary):
+    axial = plotting.plot_axial_profiles(summary)
+    assert _legend_clear_of_the_axes(axial, axial.axes[0])
+
+
 def test_axial_profiles_one_line_per_run(tmp_path, summary):
     fig = plotting.plot_axial_profiles(summary, tmp_path / "axial")
     _check_files(tmp_path / "axial")
