@@ -65,7 +65,7 @@ def time_case(n, solids_fraction, threads, repeats, steps, params):
     # (~0.4 per bead at phi = 0.4); every timing starts from this snapshot
     relaxed = ParticleState(position, velocity)
     for _ in range(40):
-        advance_particles(relaxed, params, walls, zero, zero)
+        advance_particles(relaxed, params, walls, zero, zero, warn=False)
     position, velocity = relaxed.position.copy(), relaxed.velocity.copy()
     samples = []
     cpu_samples = []
@@ -73,12 +73,12 @@ def time_case(n, solids_fraction, threads, repeats, steps, params):
     for _ in range(repeats):
         # every repeat times the same steps from the same start (the bed evolves otherwise)
         state = ParticleState(position, velocity)
-        advance_particles(state, params, walls, zero, zero)  # first touch, first list build
+        advance_particles(state, params, walls, zero, zero, warn=False)  # first touch, first list build
         builds -= state.neighbour_builds
         t0 = time.perf_counter()
         c0 = time.process_time()
         for _ in range(steps):
-            diag = advance_particles(state, params, walls, zero, zero)
+            diag = advance_particles(state, params, walls, zero, zero, warn=False)
         samples.append((time.perf_counter() - t0) / (steps * params.dem_substeps))
         cpu_samples.append((time.process_time() - c0) / (steps * params.dem_substeps))
         builds += state.neighbour_builds

@@ -250,6 +250,8 @@ def build_result_dataset(bed, recorder, watchdog, cfg, command_line=None) -> xr.
 
     ds.attrs.update(provenance(cfg.to_dict(), command_line))
     ds.attrs.update({f"warnings_{k}": int(v) for k, v in watchdog.warnings.items()})
+    ds.attrs.update({f"warnings_{k}_worst": float(v) for k, v in watchdog.worst.items()})
+    ds.attrs.update({f"warnings_{k}_first_step": int(v) for k, v in watchdog.first_step.items()})
     ds.attrs["lattice_parameters_json"] = json.dumps(
         {k: (v if isinstance(v, (int, float, str, bool)) else str(v))
          for k, v in vars(p).items()}, sort_keys=True)

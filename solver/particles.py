@@ -457,14 +457,17 @@ def _force_array(name, value, n):
     return a
 
 
-def advance_particles(state, params, walls, external_force, external_torque=None, n_sub=None):
+def advance_particles(state, params, walls, external_force, external_torque=None, n_sub=None,
+                      warn=True):
     """Advance the beads over one fluid step (dt = 1) in ``n_sub`` DEM sub-steps.
 
     external_force, external_torque: (N, 3) non-contact force and torque, frozen over the step
     (from ``forces.fluid_particle_forces``: particle_force and fluid_torque). ``None`` = zero.
     walls: ``contacts.PipeWalls``. n_sub: defaults to params.dem_substeps.
     Updates state in place (position, velocity, angular_velocity, contact history, contact force,
-    previous_acceleration = (v_end - v_start)/1) and returns ``ContactDiagnostics``.
+    previous_acceleration = (v_end - v_start)/1) and returns ``ContactDiagnostics``. With
+    ``warn``, the first overlap above 5 % of r_p in this state is logged once; a caller that
+    reports the diagnostics itself (the coupled run's watchdog, the benchmarks) passes False.
     """
     if n_sub is None:
         n_sub = params.dem_substeps
@@ -504,9 +507,10 @@ def advance_particles(state, params, walls, external_force, external_torque=None
         overflow += int(chunk_diagnostics[:, 1].sum())
     n_contacts = int(chunk_diagnostics[:, 2].sum())
     ratio = deepest / params.radius
-    # docs/model.md §6: log overlaps above 5 % of r_p; once per state, then only when the record
-    # grows by a further 20 %, so a statically loaded bed does not flood the log
-    if ratio > max(OVERLAP_WARNING_RATIO, 1.2 * state.overlap_warned_at):
-        logger.warning("particle overlap reached %.3g of the radius (> %.2g)", ratio, OVERLAP_WARNING_RATIO)
+    # docs/model.md §6: an overlap above 5 % of r_p is logged once per state (its first value)
+    if warn and ratio > OVERLAP_WARNING_RATIO and state.overlap_warned_at == 0.0:
+        logger.warning("particle overlap reached %.3g of the radius (> %.2g); later overlaps are "
+                       "not logged (ContactDiagnostics.max_overlap_ratio has each step's)",
+                       ratio, OVERLAP_WARNING_RATIO)
         state.overlap_warned_at = ratio
     return ContactDiagnostics(ratio, overflow, int(n_contacts))

@@ -244,7 +244,8 @@ class FluidizedBed:
         # (6) DEM sub-steps with the fluid forces frozen
         out = self.forces_out
         diag = particles.advance_particles(self.particles, self.particle_parameters, self.walls,
-                                           out.particle_force, out.fluid_torque)
+                                           out.particle_force, out.fluid_torque,
+                                           warn=False)  # the run's Watchdog reports overlaps
         self.last = StepRecord(diag.max_overlap_ratio, out.n_clipped, diag.slot_overflow)
 
     # ------------------------------------------------------------------ measures
@@ -319,30 +320,55 @@ class FluidizedBed:
 COUPLING_LAYER_MARGIN = 8
 
 # ---------------------------------------------------------------------- watchdog
+#: the watchdog's warning kinds: what happened, and what its worst value measures
+WARNING_KINDS = {
+    "overlap_above_5_percent": ("particle overlap above 5 % of the radius", "overlap / r_p"),
+    "solids_fraction_clipped": ("solids fraction clipped at 0.62 for the closures", "beads clipped"),
+    "contact_slot_overflow": ("contact history overflow", "contacts dropped"),
+    "fluid_mass_drift_above_1_percent": ("fluid mass drift above 1 %", "|drift|"),
+}
 @dataclass
 class Watchdog:
     """Checks the state every ``interval`` steps (docs/model.md §2 guards, issue 7).
 
     Fatal: NaN/inf, density outside rho_0 (1 +- 2 %), Mach above 0.1, a particle outside the
-    walls. Counted warnings: overlap above 5 % of r_p, phi clipped, contact-slot overflow."""
+    walls. Counted warnings: overlap above 5 % of r_p, phi clipped, contact-slot overflow, fluid
+    mass drift above 1 %. Each kind is logged once, when it first happens; ``warnings`` counts the
+    steps (checks, for the drift) it happened in, ``worst`` keeps its worst value and
+    ``first_step`` the step it first happened at; :meth:`summary_lines` gives one line per kind
+    for the end of the run, and the result file's attributes hold all three."""
 
     interval: int = 50
-    warnings: dict = field(default_factory=lambda: {"overlap_above_5_percent": 0,
-                                                    "solids_fraction_clipped": 0,
-                                                    "contact_slot_overflow": 0,
-                                                    "fluid_mass_drift_above_1_percent": 0})
+    warnings: dict = field(default_factory=lambda: {kind: 0 for kind in WARNING_KINDS})
+    worst: dict = field(default_factory=dict)
+    first_step: dict = field(default_factory=dict)
     reference_mass: float = float("nan")
     # relative change of the fluid mass sum (1 - phi) rho since the first check
     fluid_mass_drift: float = 0.0
 
+    def _count(self, kind: str, value: float, step: int):
+        self.warnings[kind] += 1
+        if kind not in self.first_step:
+            self.first_step[kind] = step
+            logger.warning("%s at step %d: %s %.3g; further occurrences are counted, not logged "
+                           "(summary at the end of the run)", WARNING_KINDS[kind][0], step,
+                           WARNING_KINDS[kind][1], value)
+        self.worst[kind] = max(self.worst.get(kind, value), value)
+
     def note_step(self, bed: FluidizedBed):
         last = bed.last
         if last.max_overlap_ratio > particles.OVERLAP_WARNING_RATIO:
-            self.warnings["overlap_above_5_percent"] += 1
+            self._count("overlap_above_5_percent", last.max_overlap_ratio, bed.step_index)
         if last.clipped_particles:
-            self.warnings["solids_fraction_clipped"] += 1
+            self._count("solids_fraction_clipped", last.clipped_particles, bed.step_index)
         if last.slot_overflow:
-            self.warnings["contact_slot_overflow"] += 1
+            self._count("contact_slot_overflow", last.slot_overflow, bed.step_index)
+
+    def summary_lines(self) -> list[str]:
+        """One line per kind that happened: its count, its worst value and its first step."""
+        return [f"{WARNING_KINDS[kind][0]}: {count} times, worst {WARNING_KINDS[kind][1]} "
+                f"{self.worst[kind]:.3g}, first at step {self.first_step[kind]}"
+                for kind, count in self.warnings.items() if count]
 
     def check(self, bed: FluidizedBed):
         p = bed.params
@@ -383,7 +409,7 @@ class Watchdog:
             self.reference_mass = mass
         self.fluid_mass_drift = mass / self.reference_mass - 1.0
         if abs(self.fluid_mass_drift) > 0.01:
-            self.warnings["fluid_mass_drift_above_1_percent"] += 1
+            self._count("fluid_mass_drift_above_1_percent", abs(self.fluid_mass_drift), bed.step_index)
         x = bed.particles.position
         if not np.isfinite(x).all() or not np.isfinite(bed.particles.velocity).all():
             bad = int(np.argwhere(~np.isfinite(x).all(axis=1) |
@@ -498,6 +524,8 @@ def checkpoint_arrays(bed: FluidizedBed, recorder: Recorder, watchdog: Watchdog,
     arrays.update({f"rec_{k}": v for k, v in recorder.state().items()})
     arrays["config_json"] = np.array(json.dumps(config_dict, sort_keys=True))
     arrays["warnings_json"] = np.array(json.dumps(watchdog.warnings))
+    arrays["warnings_worst_json"] = np.array(json.dumps(watchdog.worst))
+    arrays["warnings_first_step_json"] = np.array(json.dumps(watchdog.first_step))
     arrays["watchdog_reference_mass"] = np.array(watchdog.reference_mass)
     return arrays
 
@@ -507,6 +535,8 @@ def restore_checkpoint(members: dict, bed: FluidizedBed, recorder: Recorder, wat
     bed.load_state_arrays({k[4:]: v for k, v in members.items() if k.startswith("bed_")})
     recorder.load_state({k[4:]: v for k, v in members.items() if k.startswith("rec_")})
     watchdog.warnings.update(json.loads(str(members["warnings_json"])))
+    watchdog.worst.update(json.loads(str(members["warnings_worst_json"])))
+    watchdog.first_step.update(json.loads(str(members["warnings_first_step_json"])))
     watchdog.reference_mass = float(members["watchdog_reference_mass"])
 
 
@@ -653,6 +683,8 @@ def _run_loaded(cfg, params, files: RunFiles | None, threads, command_line, posi
             _save_checkpoint(ckpt, bed, recorder, watchdog, config_dict)
         raise Interrupted(stop.signum, bed.step_index)
     progress(bed.step_index, bed, force=True)
+    for line in watchdog.summary_lines():  # each warning kind once, with its count and worst value
+        logger.warning("%s", line)
 
     kept = resumed_finished
     if files is not None and files.keep_checkpoint and not kept:
