@@ -29,7 +29,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import yaml
 
-from . import analysis, particles, units
+from . import correlations, particles, units
 from .errors import ConfigError  # owned by the leaf module; re-exported here
 
 __all__ = [
@@ -733,7 +733,7 @@ def config_warnings(cfg: Config) -> list[str]:
     U = cfg.inlet.superficial_velocity
     if cfg.particles.count > 0 and cfg.gravity > 0 and cfg.particles.density > cfg.fluid.density:
         try:
-            u_t, _ = analysis.terminal_velocity(
+            u_t, _ = correlations.terminal_velocity(
                 2.0 * cfg.particles.radius, cfg.particles.density, cfg.fluid.density,
                 cfg.fluid.kinematic_viscosity, cfg.gravity,
             )
@@ -745,7 +745,7 @@ def config_warnings(cfg: Config) -> list[str]:
                 f"velocity {u_t:.4g} m/s; the beads will be carried to the outlet"
             )
         elif math.isfinite(u_t) and U > 0:
-            phi = float(analysis.richardson_zaki_solids_fraction(U, u_t, 2.4))
+            phi = float(correlations.richardson_zaki_solids_fraction(U, u_t, 2.4))
             solid_height = cfg.particles.count * 4.0 / 3.0 * math.pi * cfg.particles.radius**3 / (
                 math.pi * cfg.pipe.diameter**2 / 4.0
             )
