@@ -8,10 +8,9 @@ Usage: python benchmarks/coupled.py [--json FILE] [--steps 20] [--threads N] [--
 By default it times the freshly packed paper bed, at rest: few contacts, and no Verlet-list
 build in the timed steps. ``--checkpoint`` times the bed of a real run instead, from the
 checkpoint file a run writes next to its result (``U*.nc.checkpoint.npz``, deleted when the
-run finishes; the run's own config is read from the file). Measured 2026-12-17 on the 8 cm/s
-run at t = 0.86 s (1 contact per bead, a list build every ~9 steps), 1 thread: the DEM phase
-8.6 ms against 4.2 at rest, the other phases about the same, the mean step 1.28 times the
-resting bed's (docs/performance.md).
+run finishes unless it ran with --keep-checkpoint; the run's own config is read from the
+file). A fluidized bed costs more per step than the resting one, mainly in the DEM phase
+(docs/performance.md gives the measured ratio).
 """
 
 from __future__ import annotations

@@ -116,7 +116,7 @@ def lbmpy_kernel(shape=(28, 28, 128), dtype=np.float64, model="srt"):
             vectorized(src=src, dst=got, **fields)
             inner = (slice(1, -1),) * 3
             # round-off only, relative to the largest value: 4e-16 (float64) and 2.5e-7
-            # (float32) measured on 2026-12-17; a wrong layout is off by the values themselves
+            # (float32) measured; a wrong layout is off by the values themselves
             scale = float(np.abs(expected[inner]).max())
             tol = (1e-12 if np.dtype(dtype) == np.float64 else 2e-5) * scale
             if np.allclose(expected[inner], got[inner], rtol=0.0, atol=tol):
@@ -236,8 +236,8 @@ def main(argv=None):
     hours, runs, duration = campaign_hours(one["wall_s_per_simulated_s"])
     print(f"== projection: {runs} runs x {duration:g} s at {one['wall_s_per_simulated_s']:.0f} "
           f"s wall per simulated s (1 thread each), 2 at a time: {hours:.1f} h\n"
-          f"   (from the freshly packed bed at rest: a fluidized one costs more per step, 1.28 "
-          f"times on 2026-12-17; `benchmarks/coupled.py --checkpoint` times a real run's bed)")
+          f"   (from the freshly packed bed at rest, a lower bound: a fluidized one costs more "
+          f"per step; `benchmarks/coupled.py --checkpoint` times a real run's bed)")
     figures = {
         "fluid_roofline_fraction_f64": fluid["fluid_roofline_fraction_f64"],
         "fluid_vs_lbmpy_ratio": ratio,

@@ -16,7 +16,7 @@ from conftest import tiny_bed_config
 
 
 def config_file(tmp_path, **run):
-    # ~1.5 s of stepping after start-up at ~2000 steps/s (2026-12-17): the kill lands between
+    # ~1.5 s of stepping after start-up at ~2000 steps/s: the kill lands between
     # the first and the second checkpoint with time to spare
     cfg = tiny_bed_config(duration=0.45, averaging_start=0.15, sample_interval=0.0075,
                           snapshot_times=[0.15, 0.45], checkpoint_interval=0.5, **run)

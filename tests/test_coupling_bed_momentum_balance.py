@@ -2,11 +2,9 @@
 volume balances and its health.
 
 1500 beads in a 4 cm pipe at 15.25 cm/s for 1.05 s (7000 steps), averaged over the last 0.6 s
-(verification/bed_momentum_balance.py prints the same figures). Measured on 2026-12-17, after
-the inlet-face fix of coupling.volume_mass_source: pressure drop 1.004 of the buoyant weight
-per area (after 0.069 of clear-fluid wall friction), flux above the bed 1.007 U, inside it
-0.999 U, Ma 0.021, nu_t/nu <= 6.1, overlaps 5-11 % of r_p (before that fix: 0.996, 1.018 U,
-1.008 U). Before the fixes of 2026-12-16 the same case gave 0.12 W/A and 0.945 U.
+(verification/bed_momentum_balance.py prints the same figures): pressure drop 1.004 of the
+buoyant weight per area (after 0.069 of clear-fluid wall friction), flux above the bed 1.007 U,
+inside it 0.999 U, Ma 0.021, nu_t/nu <= 6.1, overlaps 5-11 % of r_p.
 """
 
 import sys
@@ -61,9 +59,8 @@ def test_bed_is_fluidized_and_healthy(bed):
 
 def test_pressure_drop_carries_the_weight_with_the_self_volume_left_out_of_the_hindrance():
     # the §3.2 switch changes the phi that hinders a bead's drag, not the mixture density of
-    # its gravity term. Measured 2026-12-16: 0.995 W/A (phi_bed 0.158); when the gravity term
-    # also used the reduced phi, the beads weighed (1 - phi_felt)/(1 - phi) more and the
-    # paper bed carried 1.044 W/A.
+    # its gravity term: 0.995 W/A (phi_bed 0.158). With the reduced phi in the gravity term too,
+    # the beads would weigh (1 - phi_felt)/(1 - phi) more (docs/model.md §11.21).
     f = balance_figures(run(momentum_balance_config(exclude_self_volume=True)))
     assert f["pressure_drop_over_weight"] == pytest.approx(1.0, abs=0.03), f
 
@@ -71,10 +68,9 @@ def test_pressure_drop_carries_the_weight_with_the_self_volume_left_out_of_the_h
 def test_dense_bed_on_the_screen_carries_the_superficial_velocity():
     # 4000 beads at 6 cm/s (phi_bed ~ 0.40, the campaign's slowest point in the small pipe):
     # the bed rests on the inlet screen, and the face above the forcing plane carries the
-    # whole phi jump of its bottom layer. Measured 2026-12-17: 0.988 U above the bed, 0.977 U
-    # inside it. When that face's flux was the mean of the forcing plane's rho u and the bed
-    # node's, the source fed on the node's interstitial velocity: 1.092 U and 1.078 U here,
-    # and the paper's bed at 6 cm/s went unstable at step 1950 (coupling.volume_mass_source).
+    # whole phi jump of its bottom layer: 0.988 U above the bed, 0.977 U inside it. With that
+    # face's flux the mean of the forcing plane's rho u and the bed node's, the source would
+    # feed on the node's interstitial velocity (docs/model.md §11.19).
     f = balance_figures(run(momentum_balance_config(velocity=0.06, count=4000, ramp_time=0.3)))
     assert f["bed_mean_solids_fraction"] > 0.3, f
     assert f["flux_above_bed_over_U"] == pytest.approx(1.0, abs=0.025), f
@@ -84,9 +80,9 @@ def test_dense_bed_on_the_screen_carries_the_superficial_velocity():
 
 def test_float32_bed_keeps_both_balances():
     # the campaign's precision (config/paper.yaml; README, convergence study): the fluid in
-    # float32, stored as f - w rho_0, carries the same bed to the same tolerances. Measured
-    # 2026-12-17 (seed 7): pressure drop 1.008 W/A, 1.008 U above the bed, 0.999 U inside it,
-    # phi_bed 0.1557 (float64 on the same packing: 0.1554)
+    # float32, stored as f - w rho_0, carries the same bed to the same tolerances (seed 7):
+    # pressure drop 1.008 W/A, 1.008 U above the bed, 0.999 U inside it, phi_bed 0.1557
+    # (float64 on the same packing: 0.1554)
     f = balance_figures(run(momentum_balance_config(precision="float32")))
     assert f["pressure_drop_over_weight"] == pytest.approx(1.0, abs=0.03), f
     assert f["flux_above_bed_over_U"] == pytest.approx(1.0, abs=0.025), f

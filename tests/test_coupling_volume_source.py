@@ -6,9 +6,8 @@ corrected from the paper's eq. 4) tells the fluid that solids move. The mixture 
 q(z) = <(1 - phi) u_z + phi V>_xy must then be uniform in z (to 5 % of phi V); without f_phi, or
 with the paper's sign, q jumps by about phi V at the slab edges. The fluid volume
 sum (1 - phi) rho must not drift (relative 1e-4 over 1e4 steps; measured 8.2e-5 with the
-face-flux form of coupling.volume_mass_source (6.7e-5 while the periodic seam k = 0 was
-mistaken for the face above an inlet plane, until 2026-12-17), 1.3e-5 with the earlier
-central difference of phi, which lost 3.7 % of the flux through a fluidized bed).
+face-flux form of coupling.volume_mass_source; a central difference of phi drifts less but
+loses 3.7 % of the flux through a fluidized bed, docs/model.md §11.19).
 """
 
 import numpy as np

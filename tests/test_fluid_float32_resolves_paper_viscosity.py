@@ -4,8 +4,8 @@ wave u_x = U sin(2 pi z / 16) decays as exp(-nu k^2 t) in float32 as in float64.
 One step's viscous change of a population is then about 1e-8 of f = w rho_0 + ..., below
 float32's resolution of f (6e-8 relative). When the kernel stored f itself, float32 lost the
 viscosity: the same wave decayed at 0.04 nu (regularized) and 1.73 nu instead of float64's 4.25 nu
-(hybrid), measured 2026-12-17. The kernel stores f - w rho_0 (FluidSolver.population_deviation),
-whose digits carry the flow. Measured since: regularized 1.0129 nu (float64) and 1.0082 nu
+(hybrid). The kernel stores f - w rho_0 (FluidSolver.population_deviation), whose digits carry
+the flow: regularized 1.0129 nu (float64) and 1.0082 nu
 (float32), the difference from 1 being the lattice's dispersion at 16 cells; hybrid 4.2455 and
 4.2398 nu (the hybrid's own numerical viscosity at this tau and wavelength: docs/fluid.md).
 Held to 2 % of the analytic rate (regularized) and to 1 % between the precisions (both)."""
