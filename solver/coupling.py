@@ -21,7 +21,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .forces import SOLIDS_FRACTION_CLIP  # the fluid fraction 1 - phi uses the closures' clip
+# The fluid fraction 1 - phi uses the closures' clip. numba freezes it into this module's cached
+# kernels, which an edit of forces.py alone does not recompile: tests/test_coupling_bookkeeping.py
+# checks compiled kernels that use it against forces.SOLIDS_FRACTION_CLIP, so a stale cache fails.
+from .forces import SOLIDS_FRACTION_CLIP
 
 
 @njit(cache=True)

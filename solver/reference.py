@@ -12,8 +12,8 @@ another machine, another thread count or another compiler differ in their last b
 then in their trajectories, so agreement is statistical: |z| <= 3 everywhere (the default
 ``max_deviation``) is what a correct rerun gives with 0.3 % odds per point.
 
-Reference campaigns ship in ``reference/`` (each folder's README says which commit and command
-made it); ``fluidbed compare RESULTS --reference FOLDER`` runs this comparison.
+``fluidbed compare RESULTS --reference FOLDER`` runs this comparison; FOLDER is another
+campaign's results/ (e.g. the same campaign on another machine or commit).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .analysis import SUMMARY_DIMENSION
-from .errors import ConfigError
+from .errors import ConfigError, DamagedFileError
 from .io import open_result
 
 #: files a campaign's results folder and a reference folder hold
@@ -40,9 +40,11 @@ VELOCITY_MATCH = 5e-5
 
 
 def deviation(value: float, reference: float, stderr: float, reference_stderr: float) -> float | None:
-    """(value - reference) in combined standard errors; None without a positive error."""
+    """(value - reference) in combined standard errors; None without two finite values and a
+    positive finite error (which `compare` reports as a failure, never as agreement)."""
     combined = math.hypot(stderr, reference_stderr)
-    if not (math.isfinite(combined) and combined > 0.0):
+    if not (math.isfinite(value) and math.isfinite(reference) and math.isfinite(combined)
+            and combined > 0.0):
         return None
     return (value - reference) / combined
 
@@ -89,13 +91,24 @@ def compare_fits(verdict: dict[str, Any], reference: dict[str, Any]) -> dict[str
     for key in ("n", "u_t"):
         value, ref = verdict["fit"][key], reference["fit"][key]
         se, se_ref = verdict["fit"].get(f"{key}_stderr"), reference["fit"].get(f"{key}_stderr")
-        usable = all(isinstance(x, (int, float)) and math.isfinite(x) for x in (value, ref))
+        numbers = [x if isinstance(x, (int, float)) else math.nan for x in (value, ref, se, se_ref)]
         out[key] = {
             "campaign": value, "campaign_stderr": se, "reference": ref, "reference_stderr": se_ref,
-            "deviation_in_stderr": (deviation(value, ref, se or math.nan, se_ref or math.nan)
-                                    if usable else None),
+            "deviation_in_stderr": deviation(*numbers),
         }
     return out
+
+
+def read_verdict(path: Path) -> dict[str, Any]:
+    """A richardson_zaki.json with its fit's n and u_t; anything else is refused in one line."""
+    try:
+        verdict = json.loads(path.read_text(encoding="utf-8"))
+        for key in ("n", "u_t"):
+            verdict["fit"][key]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise DamagedFileError(f"{path}: not a Richardson-Zaki verdict ({type(exc).__name__}: "
+                               f"{exc}); rerun its fit rule") from None
+    return verdict
 
 
 def compare_campaigns(results: str | os.PathLike, reference: str | os.PathLike,
@@ -113,9 +126,14 @@ def compare_campaigns(results: str | os.PathLike, reference: str | os.PathLike,
                 raise ConfigError(f"{name} folder {folder}: has no {file}; need the summary and "
                                   "the fit of a finished campaign (snakemake's results/)")
     with open_result(results / SUMMARY_FILE) as summary, open_result(reference / SUMMARY_FILE) as ref:
+        for path, ds in ((results / SUMMARY_FILE, summary), (reference / SUMMARY_FILE, ref)):
+            for name in (SUMMARY_DIMENSION, "bed_mean_solids_fraction"):
+                if name not in ds:
+                    raise DamagedFileError(f"{path}: has no {name}; not a campaign summary "
+                                           "(rerun its summarize rule)")
         phi = compare_solids_fractions(summary, ref)
-    verdict = json.loads((results / VERDICT_FILE).read_text(encoding="utf-8"))
-    reference_verdict = json.loads((reference / VERDICT_FILE).read_text(encoding="utf-8"))
+    verdict = read_verdict(results / VERDICT_FILE)
+    reference_verdict = read_verdict(reference / VERDICT_FILE)
     fits = compare_fits(verdict, reference_verdict)
     deviations = [p["deviation_in_stderr"] for p in phi["points"]] + \
                  [fits[k]["deviation_in_stderr"] for k in fits]
@@ -145,6 +163,10 @@ def compare_campaigns(results: str | os.PathLike, reference: str | os.PathLike,
     }
 
 
+def _number(value: Any, spec: str) -> str:
+    return format(value, spec) if isinstance(value, (int, float)) else "n/a"
+
+
 def format_comparison(result: dict[str, Any]) -> str:
     """The comparison as a plain-text table, one velocity a row, then n, u_t and the verdict."""
     lines = [f"campaign {result['campaign']} against reference {result['reference']}",
@@ -157,9 +179,9 @@ def format_comparison(result: dict[str, Any]) -> str:
                      + (f"{z:+6.2f}" if z is not None else "   n/a"))
     for key, item in result["fit"].items():
         z = item["deviation_in_stderr"]
-        lines.append(f"{key:>9}: {item['campaign']:.4g} +- {item['campaign_stderr']:.2g} against "
-                     f"{item['reference']:.4g} +- {item['reference_stderr']:.2g}, z = "
-                     + (f"{z:+.2f}" if z is not None else "n/a"))
+        lines.append(f"{key:>9}: {_number(item['campaign'], '.4g')} +- "
+                     f"{_number(item['campaign_stderr'], '.2g')} against {_number(item['reference'], '.4g')}"
+                     f" +- {_number(item['reference_stderr'], '.2g')}, z = {_number(z, '+.2f')}")
     if result["agrees"]:
         lines.append(f"agrees: every |z| <= {result['max_deviation']:g}")
     else:

@@ -21,9 +21,10 @@ viscosity      dx^2 / dt                0.1002 m2/s
 
 :func:`lattice_parameters` turns a validated :class:`solver.config.Config` into a frozen
 :class:`LatticeParameters`; ``to_si_*`` / ``to_lattice_*`` convert values (scalars or
-arrays) for the I/O layer. The pipe cross-section rule (docs/model.md §7.1) and the inlet
-profile factors (7.2) live here too, because the grid size and the inlet Mach number are
-needed to validate a config before any compute. Nothing here imports numba.
+arrays) for the I/O layer. The facts it converts have their own owners, imported here: the
+pipe section and the inlet profile (solver.boundaries), the sound speed, tau(nu) and the
+reference density (solver.lattice), the contact damping and duration (solver.contacts), C_M
+and the contact resolution (solver.particles), and the limits that belong to each of them.
 """
 
 from __future__ import annotations

@@ -87,3 +87,25 @@ def test_a_folder_without_a_summary_is_refused_in_one_line(tmp_path, capsys):
     assert len(err) == 1 and "summary.nc" in err[0]
     assert main(["compare", str(reference), "--reference", str(reference), "--max-deviation", "-1"]) \
         == EXIT_INVALID
+
+
+def test_a_nan_bed_and_an_exponent_outside_its_errors_disagree(tmp_path):
+    reference = write_campaign(tmp_path / "ref")
+    nan = write_campaign(tmp_path / "nan", shift_at=0.0945, shift=math.nan)
+    assert any("9.45 cm/s: no standard error" in f for f in compare_campaigns(nan, reference)["failures"])
+    steeper = write_campaign(tmp_path / "steeper")
+    verdict = json.loads((steeper / "richardson_zaki.json").read_text())
+    verdict["fit"]["n"] += 10 * verdict["fit"]["n_stderr"]
+    (steeper / "richardson_zaki.json").write_text(json.dumps(verdict))
+    result = compare_campaigns(steeper, reference)
+    assert result["fit"]["n"]["deviation_in_stderr"] > 7.0  # 10 errors of one fit, sqrt(2) combined
+    assert any(f.startswith("n: +7.") and "standard errors" in f for f in result["failures"])
+
+
+def test_a_damaged_verdict_is_refused_in_one_line(tmp_path, capsys):
+    reference = write_campaign(tmp_path / "ref")
+    broken = write_campaign(tmp_path / "broken")
+    (broken / "richardson_zaki.json").write_text("{not json")
+    assert main(["compare", str(broken), "--reference", str(reference)]) == EXIT_INVALID
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "richardson_zaki.json" in err[0] and "verdict" in err[0]

@@ -75,8 +75,8 @@ def analyse_file(path: Path) -> dict:
         "file": str(path),
         "superficial_velocity_m_s": float(ds.superficial_velocity),
         "simulated_time_s": float(t.max()),
-        "watchdog_warnings": {k[len("warnings_"):]: int(v) for k, v in ds.attrs.items()
-                              if k.startswith("warnings_")},
+        "watchdog_warnings": {k[len("warnings_"):]: (float(v) if k.endswith("_worst") else int(v))
+                              for k, v in ds.attrs.items() if k.startswith("warnings_")},
         "fluid_mass_drift_max_abs": float(np.max(np.abs(ds.fluid_mass_drift.values))),
         "fluid_mass_drift_final": float(ds.fluid_mass_drift.values[-1]),
         "max_mach_number": float(ds.max_mach_number.max()),

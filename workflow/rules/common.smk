@@ -75,10 +75,13 @@ def _solver_sources():
 
 _ALL_SOURCES = _solver_sources()
 #: modules read by the analysis and the figures only; editing them must not rerun simulations
-_POST_PROCESSING = {"analysis.py": "analysis", "plotting.py": "plotting"}
+# (correlations.py reaches a run only through config's advisory warnings, never its results;
+# reference.py serves `fluidbed compare` only)
+_ANALYSIS = {"analysis.py", "correlations.py"}
+_POST_PROCESSING = _ANALYSIS | {"plotting.py", "reference.py"}
 SIMULATION_SOURCES = [p for p in _ALL_SOURCES if Path(p).name not in _POST_PROCESSING]
-ANALYSIS_SOURCES = [p for p in _ALL_SOURCES if Path(p).name == "analysis.py"]
-PLOTTING_SOURCES = [p for p in _ALL_SOURCES if Path(p).name in _POST_PROCESSING]
+ANALYSIS_SOURCES = [p for p in _ALL_SOURCES if Path(p).name in _ANALYSIS]
+PLOTTING_SOURCES = [p for p in _ALL_SOURCES if Path(p).name in _ANALYSIS | {"plotting.py"}]
 
 
 def _sources_digest(paths):
