@@ -251,8 +251,9 @@ def lattice_parameters(cfg: Any) -> LatticeParameters:
     dx, diameter_cells, n, nz = _grid(cfg)
     dt = cfg.numerics.time_step
     mass_unit = cfg.fluid.density * dx**3 / REFERENCE_DENSITY
-    fluid_nodes = int(section_fluid_mask(n, diameter_cells).sum())
-    _, profile_mean = inlet_profile(section_fluid_mask(n, diameter_cells))
+    section = section_fluid_mask(n, diameter_cells)
+    fluid_nodes = int(section.sum())
+    _, profile_mean = inlet_profile(section)
     lattice = get_lattice(cfg.numerics.lattice)
     cs2 = lattice.cs2
     nu = cfg.fluid.kinematic_viscosity * dt / dx**2
@@ -265,6 +266,8 @@ def lattice_parameters(cfg: Any) -> LatticeParameters:
     m_virtual = (rho_p + ADDED_MASS_COEFFICIENT * rho_f) * V_p
     k_n = cfg.particles.stiffness * dt**2 / mass_unit
     e = cfg.particles.velocity_restitution
+    eta_pair = normal_damping(e, 0.5 * m_virtual, k_n)  # pair contacts: m_eff = m*/2
+    eta_wall = normal_damping(e, m_virtual, k_n)
     run = cfg.run
     return LatticeParameters(
         dx=dx,
@@ -310,10 +313,10 @@ def lattice_parameters(cfg: Any) -> LatticeParameters:
         k_n=k_n,
         restitution=e,
         friction=cfg.particles.friction,
-        eta_n_pair=normal_damping(e, 0.5 * m_virtual, k_n),
-        eta_n_wall=normal_damping(e, m_virtual, k_n),
-        contact_time_pair=contact_time(0.5 * m_virtual, k_n, normal_damping(e, 0.5 * m_virtual, k_n)),
-        contact_time_wall=contact_time(m_virtual, k_n, normal_damping(e, m_virtual, k_n)),
+        eta_n_pair=eta_pair,
+        eta_n_wall=eta_wall,
+        contact_time_pair=contact_time(0.5 * m_virtual, k_n, eta_pair),
+        contact_time_wall=contact_time(m_virtual, k_n, eta_wall),
         dem_substeps=cfg.numerics.dem_substeps,
         drag_form=cfg.numerics.drag_form,
         exclude_self_volume=cfg.numerics.exclude_self_volume,
