@@ -198,6 +198,566 @@ def _prefetch_column_sources(f_src, column_class, c, opp, i, j, line):
                 prefetch_read(f_src, (q, si, sj, k))
 
 
+# ---- the phases of one block of one column, in the order _fused_step calls them
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _gather_block(s, f_src, solid, column_class, wall_u, has_wall_u, c, cf, w, opp, row_offset,
+                  pflags, prm, i, j, k0, n, skip_first, skip_last):
+    """Gather phase (docs/model.md §7.1): pull the block's post-streaming populations into the
+    scratch rows R_FIN, with half-way bounce-back where the source is solid. ``skip_first`` /
+    ``skip_last`` leave the unknown end populations of an open end to the closures."""
+    nq = c.shape[0]
+    nx, ny, nz = solid.shape
+    two = prm[P_TWO]
+    zero = prm[P_ZERO]
+    inv_cs2 = prm[P_INV_CS2]
+    for q in range(nq):
+        row = R_FIN + q + row_offset
+        cz = c[q, 2]
+        si, inside_i = _source_index(i, c[q, 0], nx, pflags[0])
+        sj, inside_j = _source_index(j, c[q, 1], ny, pflags[1])
+        inside = inside_i and inside_j
+        src_class = 1
+        if inside:
+            src_class = column_class[si, sj]
+        wall_term = zero
+        if inside and has_wall_u and src_class != 0:
+            wall_term = two * w[q] * prm[P_RHO0] * inv_cs2 * (
+                cf[q, 0] * wall_u[0, si, sj] + cf[q, 1] * wall_u[1, si, sj]
+                + cf[q, 2] * wall_u[2, si, sj])
+        lo = max(0, cz - k0)
+        hi = min(n, nz + cz - k0)
+        off = k0 - cz
+        # sliced views keep every loop index provably non-negative: numba's
+        # negative-index wraparound select would otherwise defeat vectorization
+        m = hi - lo
+        srow = s[row, lo:hi]
+        if src_class == 0:
+            src = f_src[q, si, sj, lo + off:hi + off]
+            for kk in range(m):
+                srow[kk] = src[kk]
+        elif src_class == 1:
+            own = f_src[opp[q], i, j, k0 + lo:k0 + hi]
+            for kk in range(m):
+                srow[kk] = own[kk] + wall_term
+        else:
+            src = f_src[q, si, sj, lo + off:hi + off]
+            own = f_src[opp[q], i, j, k0 + lo:k0 + hi]
+            msrc = solid[si, sj, lo + off:hi + off]
+            for kk in range(m):
+                srow[kk] = own[kk] + wall_term if msrc[kk] else src[kk]
+        # block edges whose source lies beyond the z ends (periodic wrap or closed end);
+        # at an open end these are the unknown populations (c_z > 0 at the inlet,
+        # c_z < 0 at the outlet) that the closures below write. Gathering them there
+        # anyway cost 10 % of the paper pipe's step (scalar, one call per column for
+        # each population with c_z != 0).
+        if lo > 0 and not skip_first:
+            s[row, 0] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
+                                    c, w, opp, q, i, j, k0, pflags, prm)
+        if hi < n and not skip_last:
+            s[row, n - 1] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
+                                        c, w, opp, q, i, j, k0 + n - 1, pflags, prm)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _inlet_closure(s, neighbour, c, cf, w, row_offset, prm, uin_column, closure):
+    """Inlet layer 0 (docs/model.md §7.2): its unknown populations (c_z > 0) from layer 1, held
+    in scratch node 1, by non-equilibrium extrapolation or by the zero-gradient copy."""
+    nq = c.shape[0]
+    zero = prm[P_ZERO]
+    rho_ref = prm[P_RHO0]
+    for q in range(nq):
+        neighbour[q] = s[R_FIN + q + row_offset, 1]
+    drho1, jx1, jy1, jz1 = _node_moments(neighbour, cf, nq)
+    rho1 = rho_ref + drho1
+    for q in range(nq):
+        if c[q, 2] > 0:
+            if closure == CLOSURE_EXTRAPOLATION:
+                # bare momentum of layer 1: its Guo velocity is u_in by
+                # construction and would reduce this to the zero-gradient copy
+                s[R_FIN + q + row_offset, 0] = (
+                    _equilibrium_deviation(q, drho1, zero, zero, uin_column, cf, w, prm)
+                    + neighbour[q]
+                    - _equilibrium_deviation(q, drho1, jx1 / rho1, jy1 / rho1, jz1 / rho1,
+                                             cf, w, prm))
+            else:
+                s[R_FIN + q + row_offset, 0] = neighbour[q]
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _outlet_closure(s, neighbour, f_src, solid, column_class, wall_u, has_wall_u, c, cf, w, opp,
+                    row_offset, pflags, prm, i, j, n, closure):
+    """Outlet layer nz-1 (docs/model.md §7.3): its unknown populations (c_z < 0) from layer
+    nz-2, anchored at the outlet density by non-equilibrium extrapolation, or copied."""
+    nq = c.shape[0]
+    nz = solid.shape[2]
+    rho_ref = prm[P_RHO0]
+    drho_anchor = prm[P_RHO_OUT] - rho_ref
+    if n >= 2:
+        for q in range(nq):
+            neighbour[q] = s[R_FIN + q + row_offset, n - 2]
+    else:  # a last block of one node (nz = BLOCK m + 1): layer nz-2 is in the one before
+        for q in range(nq):
+            neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
+                                       c, w, opp, q, i, j, nz - 2, pflags, prm)
+    drho2, jx2, jy2, jz2 = _node_moments(neighbour, cf, nq)
+    rho2 = rho_ref + drho2
+    ux2 = jx2 / rho2
+    uy2 = jy2 / rho2
+    uz2 = jz2 / rho2
+    for q in range(nq):
+        if c[q, 2] < 0:
+            if closure == CLOSURE_EXTRAPOLATION:
+                s[R_FIN + q + row_offset, n - 1] = (
+                    _equilibrium_deviation(q, drho_anchor, ux2, uy2, uz2, cf, w, prm)
+                    + neighbour[q]
+                    - _equilibrium_deviation(q, drho2, ux2, uy2, uz2, cf, w, prm))
+            else:
+                s[R_FIN + q + row_offset, n - 1] = neighbour[q]
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _block_inputs(s, force, mass_source, fluidity, solid, i, j, k0, n, own_class, uin_column,
+                  has_inlet, k_in, prm):
+    """Inputs phase: the user force, the mass source, the inlet plane's gain and target and, in
+    mixed columns, the fluid flags, copied into the block's scratch rows."""
+    one = prm[P_ONE]
+    zero = prm[P_ZERO]
+    fx_col = force[0, i, j, k0:k0 + n]
+    fy_col = force[1, i, j, k0:k0 + n]
+    fz_col = force[2, i, j, k0:k0 + n]
+    phi_col = mass_source[i, j, k0:k0 + n]
+    fl_col = fluidity[i, j]
+    fl_blk = fl_col[k0:k0 + n]
+    for kk in range(n):
+        s[R_FX, kk] = fx_col[kk]
+        s[R_FY, kk] = fy_col[kk]
+        s[R_FZ, kk] = fz_col[kk]
+        s[R_PHI, kk] = phi_col[kk]
+        s[R_GAIN, kk] = zero
+        s[R_UIN, kk] = uin_column
+    if own_class != 0:  # the fluid flag row is only read by the mixed-column write-back
+        for kk in range(n):
+            s[R_FLUID, kk] = fl_blk[kk]
+    if has_inlet and k0 <= k_in < k0 + n and not solid[i, j, k_in]:
+        s[R_GAIN, k_in - k0] = one
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _strain_block(s, u_prev, fluidity, column_class, i, j, k0, n, ip, im, jp, jm, wxp, wxm, wyp,
+                  wym, z_periodic, prm):
+    """Strain phase (hybrid, docs/model.md §7.2): the finite-difference strain rate of the
+    previous step's velocity into rows R_S*: central differences, one-sided next to solids and
+    open ends, 0 between two solids."""
+    nz = u_prev.shape[3]
+    one = prm[P_ONE]
+    half = prm[P_HALF]
+    zero = prm[P_ZERO]
+    fl_col = fluidity[i, j]
+    blk = slice(k0, k0 + n)
+    ux0 = u_prev[0, i, j, blk]
+    uy0 = u_prev[1, i, j, blk]
+    uz0 = u_prev[2, i, j, blk]
+    uxp = u_prev[0, ip, j, blk]
+    uyp = u_prev[1, ip, j, blk]
+    uzp = u_prev[2, ip, j, blk]
+    uxm = u_prev[0, im, j, blk]
+    uym = u_prev[1, im, j, blk]
+    uzm = u_prev[2, im, j, blk]
+    vxp = u_prev[0, i, jp, blk]
+    vyp = u_prev[1, i, jp, blk]
+    vzp = u_prev[2, i, jp, blk]
+    vxm = u_prev[0, i, jm, blk]
+    vym = u_prev[1, i, jm, blk]
+    vzm = u_prev[2, i, jm, blk]
+    flxp = fluidity[ip, j, blk]
+    flxm = fluidity[im, j, blk]
+    flyp = fluidity[i, jp, blk]
+    flym = fluidity[i, jm, blk]
+    interior_column = (wxp * wxm * wyp * wym == one and column_class[ip, j] == 0
+                       and column_class[im, j] == 0 and column_class[i, jp] == 0
+                       and column_class[i, jm] == 0)
+    if interior_column:
+        # all four neighbour columns fluid: plain central differences
+        for kk in range(n):
+            dux_dx = half * (uxp[kk] - uxm[kk])
+            duy_dx = half * (uyp[kk] - uym[kk])
+            duz_dx = half * (uzp[kk] - uzm[kk])
+            dux_dy = half * (vxp[kk] - vxm[kk])
+            duy_dy = half * (vyp[kk] - vym[kk])
+            duz_dy = half * (vzp[kk] - vzm[kk])
+            s[R_SXX, kk] = dux_dx
+            s[R_SYY, kk] = duy_dy
+            s[R_SXY, kk] = half * (dux_dy + duy_dx)
+            s[R_SXZ, kk] = half * duz_dx
+            s[R_SYZ, kk] = half * duz_dy
+    for kk in range(n if not interior_column else 0):
+        ap = wxp * flxp[kk]
+        am = wxm * flxm[kk]
+        gx = one - half * ap * am
+        dux_dx = (ap * (uxp[kk] - ux0[kk]) + am * (ux0[kk] - uxm[kk])) * gx
+        duy_dx = (ap * (uyp[kk] - uy0[kk]) + am * (uy0[kk] - uym[kk])) * gx
+        duz_dx = (ap * (uzp[kk] - uz0[kk]) + am * (uz0[kk] - uzm[kk])) * gx
+        bp = wyp * flyp[kk]
+        bm = wym * flym[kk]
+        gy = one - half * bp * bm
+        dux_dy = (bp * (vxp[kk] - ux0[kk]) + bm * (ux0[kk] - vxm[kk])) * gy
+        duy_dy = (bp * (vyp[kk] - uy0[kk]) + bm * (uy0[kk] - vym[kk])) * gy
+        duz_dy = (bp * (vzp[kk] - uz0[kk]) + bm * (uz0[kk] - vzm[kk])) * gy
+        s[R_SXX, kk] = dux_dx
+        s[R_SYY, kk] = duy_dy
+        s[R_SXY, kk] = half * (dux_dy + duy_dx)
+        s[R_SXZ, kk] = half * duz_dx
+        s[R_SYZ, kk] = half * duz_dy
+    # z derivatives: interior of the column vectorizes, the two ends are scalar
+    lo = 0
+    hi = n
+    if k0 == 0:
+        lo = 1
+    if k0 + n == nz:
+        hi = n - 1
+    m = hi - lo
+    if m > 0:
+        zs = slice(k0 + lo - 1, k0 + hi + 1)  # the interior plus one halo node each side
+        uxz = u_prev[0, i, j, zs]
+        uyz = u_prev[1, i, j, zs]
+        uzz = u_prev[2, i, j, zs]
+        flz = fl_col[zs]
+        sxz = s[R_SXZ, lo:hi]
+        syz = s[R_SYZ, lo:hi]
+        szz = s[R_SZZ, lo:hi]
+        for kk in range(m):
+            cp = flz[kk + 2]
+            cm = flz[kk]
+            gz = one - half * cp * cm
+            szz[kk] = (cp * (uzz[kk + 2] - uzz[kk + 1]) + cm * (uzz[kk + 1] - uzz[kk])) * gz
+            sxz[kk] += half * (cp * (uxz[kk + 2] - uxz[kk + 1]) + cm * (uxz[kk + 1] - uxz[kk])) * gz
+            syz[kk] += half * (cp * (uyz[kk + 2] - uyz[kk + 1]) + cm * (uyz[kk + 1] - uyz[kk])) * gz
+    uxc = u_prev[0, i, j]
+    uyc = u_prev[1, i, j]
+    uzc = u_prev[2, i, j]
+    for kk in range(n):
+        if kk >= lo and kk < hi:
+            continue
+        k = k0 + kk
+        kp, cp = _neighbour(k, 1, nz, z_periodic, one, zero)
+        km, cm = _neighbour(k, -1, nz, z_periodic, one, zero)
+        cp = cp * fl_col[kp]
+        cm = cm * fl_col[km]
+        gz = one - half * cp * cm
+        s[R_SZZ, kk] = (cp * (uzc[kp] - uzc[k]) + cm * (uzc[k] - uzc[km])) * gz
+        s[R_SXZ, kk] += half * (cp * (uxc[kp] - uxc[k]) + cm * (uxc[k] - uxc[km])) * gz
+        s[R_SYZ, kk] += half * (cp * (uyc[kp] - uyc[k]) + cm * (uyc[k] - uyc[km])) * gz
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _moments_and_velocity(s, n, prm):
+    """Moments phase (docs/model.md §1.2, 1.3, 7.2): density, momentum, the total force (the
+    inlet plane's 2 rho (u_in - u*) where the gain is 1), the Guo velocity and the raw
+    non-equilibrium second moment of every node of the block."""
+    one = prm[P_ONE]
+    half = prm[P_HALF]
+    two = prm[P_TWO]
+    cs2 = prm[P_CS2]
+    eq_iso = prm[P_EQ_ISO]
+    rho_ref = prm[P_RHO0]
+    for kk in range(n):
+        f0 = s[0, kk]
+        f1 = s[1, kk]
+        f2 = s[2, kk]
+        f3 = s[3, kk]
+        f4 = s[4, kk]
+        f5 = s[5, kk]
+        f6 = s[6, kk]
+        f7 = s[7, kk]
+        f8 = s[8, kk]
+        f9 = s[9, kk]
+        f10 = s[10, kk]
+        f11 = s[11, kk]
+        f12 = s[12, kk]
+        f13 = s[13, kk]
+        f14 = s[14, kk]
+        f15 = s[15, kk]
+        f16 = s[16, kk]
+        f17 = s[17, kk]
+        f18 = s[18, kk]
+        # rows 1..18 follow MOVING_VELOCITIES
+        sx = f1 + f2
+        sy = f3 + f4
+        sz = f5 + f6
+        dxy = f7 + f8 + f9 + f10
+        dxz = f11 + f12 + f13 + f14
+        dyz = f15 + f16 + f17 + f18
+        # the stored values are f - w rho_0 (FluidSolver): their sum is rho - rho_0,
+        # their second moment Pi - rho_0 c_s^2 I; the first moment is j itself
+        drho = f0 + sx + sy + sz + dxy + dxz + dyz
+        rho = rho_ref + drho
+        jx = (f1 - f2) + (f7 - f8) + (f9 - f10) + (f11 - f12) + (f13 - f14)
+        jy = (f3 - f4) + (f7 - f8) - (f9 - f10) + (f15 - f16) + (f17 - f18)
+        jz = (f5 - f6) + (f11 - f12) - (f13 - f14) + (f15 - f16) - (f17 - f18)
+        pxx = sx + dxy + dxz
+        pyy = sy + dxy + dyz
+        pzz = sz + dxz + dyz
+        pxy = (f7 + f8) - (f9 + f10)
+        pxz = (f11 + f12) - (f13 + f14)
+        pyz = (f15 + f16) - (f17 + f18)
+        # total force: the inlet plane overrides it with 2 rho (u_in - u*) (docs/model.md §7.2)
+        g = s[R_GAIN, kk]
+        keep = one - g
+        fx = keep * s[R_FX, kk] - g * two * jx
+        fy = keep * s[R_FY, kk] - g * two * jy
+        fz = keep * s[R_FZ, kk] + g * two * (rho * s[R_UIN, kk] - jz)
+        inv_rho = one / rho
+        ux = (jx + half * fx) * inv_rho
+        uy = (jy + half * fy) * inv_rho
+        uz = (jz + half * fz) * inv_rho
+        usq = ux * ux + uy * uy + uz * uz
+        # raw non-equilibrium second moment against f^eq(rho, u) (docs/model.md §1.2, 1.3);
+        # iso is the isotropic part of Pi^eq less the stored rho_0 c_s^2
+        iso = drho * cs2 + rho * eq_iso * usq
+        nxx = pxx - iso - rho * ux * ux
+        nyy = pyy - iso - rho * uy * uy
+        nzz = pzz - iso - rho * uz * uz
+        nxy = pxy - rho * ux * uy
+        nxz = pxz - rho * ux * uz
+        nyz = pyz - rho * uy * uz
+        s[R_FX, kk] = fx
+        s[R_FY, kk] = fy
+        s[R_FZ, kk] = fz
+        s[R_DRHO, kk] = drho
+        s[R_INV_RHO, kk] = inv_rho
+        s[R_NXX, kk] = nxx
+        s[R_NYY, kk] = nyy
+        s[R_NZZ, kk] = nzz
+        s[R_NXY, kk] = nxy
+        s[R_NXZ, kk] = nxz
+        s[R_NYZ, kk] = nyz
+        s[R_RHO, kk] = rho
+        s[R_UX, kk] = ux
+        s[R_UY, kk] = uy
+        s[R_UZ, kk] = uz
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _eddy_viscosity(s, n, prm):
+    """Eddy-viscosity phase (docs/model.md §2, 7.2): Smagorinsky relaxation time from the
+    forcing-corrected stress, and the hybrid blend of the stress with the finite-difference one."""
+    one = prm[P_ONE]
+    half = prm[P_HALF]
+    two = prm[P_TWO]
+    kappa = prm[P_KAPPA]
+    tau0 = prm[P_TAU0]
+    tau0sq = tau0 * tau0
+    smag = prm[P_SMAG]
+    sigma = prm[P_SIGMA]
+    one_m_sigma = one - sigma
+    for kk in range(n):
+        rho, ux, uy, uz, fx, fy, fz = _handed_on_state(s, kk)
+        inv_rho = s[R_INV_RHO, kk]
+        nxx, nyy, nzz, nxy, nxz, nyz = _symmetric_tensor_rows(s, R_NXX, kk)
+        hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
+        # Smagorinsky from the forcing-corrected stress (docs/model.md §2)
+        qxx = nxx + hxx
+        qyy = nyy + hyy
+        qzz = nzz + hzz
+        qxy = nxy + hxy
+        qxz = nxz + hxz
+        qyz = nyz + hyz
+        qnorm = np.sqrt(two * (qxx * qxx + qyy * qyy + qzz * qzz
+                               + two * (qxy * qxy + qxz * qxz + qyz * qyz)))
+        tau = half * (tau0 + np.sqrt(tau0sq + smag * qnorm * inv_rho))
+        om = one / tau
+        # hybrid blend with the finite-difference stress (docs/model.md §7.2; kappa, not
+        # c_s^2, so that FCHC18 gets -2 rho nu S as well); sigma = 1 switches it off
+        cfd = -two * rho * kappa * tau * one_m_sigma
+        mxx = sigma * nxx + cfd * s[R_SXX, kk] - one_m_sigma * hxx
+        myy = sigma * nyy + cfd * s[R_SYY, kk] - one_m_sigma * hyy
+        mzz = sigma * nzz + cfd * s[R_SZZ, kk] - one_m_sigma * hzz
+        mxy = sigma * nxy + cfd * s[R_SXY, kk] - one_m_sigma * hxy
+        mxz = sigma * nxz + cfd * s[R_SXZ, kk] - one_m_sigma * hxz
+        myz = sigma * nyz + cfd * s[R_SYZ, kk] - one_m_sigma * hyz
+        s[R_MXX, kk] = mxx
+        s[R_MYY, kk] = myy
+        s[R_MZZ, kk] = mzz
+        s[R_MXY, kk] = mxy
+        s[R_MXZ, kk] = mxz
+        s[R_MYZ, kk] = myz
+        s[R_OMEGA, kk] = om
+        s[R_NUT, kk] = kappa * (tau - tau0)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _post_collision(s, n, prm):
+    """Post-collision phase (docs/model.md §1.3, 1.4, 3.1): f* = f^eq + (1 - omega) f^neq,reg
+    + S^F + S^m of every node, into rows R_FOUT (D3Q19 order, rest first)."""
+    one = prm[P_ONE]
+    half = prm[P_HALF]
+    two = prm[P_TWO]
+    cs2 = prm[P_CS2]
+    inv_cs2 = prm[P_INV_CS2]
+    inv_lam = prm[P_INV_LAM]
+    inv_2lam = prm[P_INV_2LAM]
+    w0 = prm[P_W0]
+    wa = prm[P_WA]
+    wd = prm[P_WD]
+    for kk in range(n):
+        drho = s[R_DRHO, kk]
+        rho, ux, uy, uz, fx, fy, fz = _handed_on_state(s, kk)
+        om = s[R_OMEGA, kk]
+        mxx, myy, mzz, mxy, mxz, myz = _symmetric_tensor_rows(s, R_MXX, kk)
+        usq = ux * ux + uy * uy + uz * uz
+        hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
+        # f* = f^eq + (1 - om) f^neq,reg + S^F + S^m, all of the form
+        # w_q [p0 + c.p1 + c c : p2]; the first-order terms combine to (rho u + F/2)
+        # plus f_phi u, i.e. the momentum gain is exactly F (docs/model.md §1.3 step 3)
+        a = one - om
+        b = one - half * om
+        rp = rho + s[R_PHI, kk]
+        # p0 less rho_0: the values written are f* - w rho_0 again
+        p0 = (drho + s[R_PHI, kk] - rp * cs2 * usq * inv_2lam - a * cs2 * (mxx + myy + mzz) * inv_2lam
+              - b * cs2 * (ux * fx + uy * fy + uz * fz) * inv_lam)
+        p1x = (rp * ux + half * fx) * inv_cs2
+        p1y = (rp * uy + half * fy) * inv_cs2
+        p1z = (rp * uz + half * fz) * inv_cs2
+        p2xx = (rp * ux * ux + a * mxx + two * b * hxx) * inv_2lam
+        p2yy = (rp * uy * uy + a * myy + two * b * hyy) * inv_2lam
+        p2zz = (rp * uz * uz + a * mzz + two * b * hzz) * inv_2lam
+        p2xy = (rp * ux * uy + a * mxy + two * b * hxy) * inv_2lam
+        p2xz = (rp * ux * uz + a * mxz + two * b * hxz) * inv_2lam
+        p2yz = (rp * uy * uz + a * myz + two * b * hyz) * inv_2lam
+        s[R_FOUT + 0, kk] = w0 * p0
+        ex = p0 + p2xx
+        ey = p0 + p2yy
+        ez = p0 + p2zz
+        s[R_FOUT + 1, kk] = wa * (ex + p1x)
+        s[R_FOUT + 2, kk] = wa * (ex - p1x)
+        s[R_FOUT + 3, kk] = wa * (ey + p1y)
+        s[R_FOUT + 4, kk] = wa * (ey - p1y)
+        s[R_FOUT + 5, kk] = wa * (ez + p1z)
+        s[R_FOUT + 6, kk] = wa * (ez - p1z)
+        exy = p0 + p2xx + p2yy
+        exz = p0 + p2xx + p2zz
+        eyz = p0 + p2yy + p2zz
+        txy = two * p2xy
+        txz = two * p2xz
+        tyz = two * p2yz
+        s[R_FOUT + 7, kk] = wd * (exy + txy + p1x + p1y)
+        s[R_FOUT + 8, kk] = wd * (exy + txy - p1x - p1y)
+        s[R_FOUT + 9, kk] = wd * (exy - txy + p1x - p1y)
+        s[R_FOUT + 10, kk] = wd * (exy - txy - p1x + p1y)
+        s[R_FOUT + 11, kk] = wd * (exz + txz + p1x + p1z)
+        s[R_FOUT + 12, kk] = wd * (exz + txz - p1x - p1z)
+        s[R_FOUT + 13, kk] = wd * (exz - txz + p1x - p1z)
+        s[R_FOUT + 14, kk] = wd * (exz - txz - p1x + p1z)
+        s[R_FOUT + 15, kk] = wd * (eyz + tyz + p1y + p1z)
+        s[R_FOUT + 16, kk] = wd * (eyz + tyz - p1y - p1z)
+        s[R_FOUT + 17, kk] = wd * (eyz - tyz + p1y - p1z)
+        s[R_FOUT + 18, kk] = wd * (eyz - tyz - p1y + p1z)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _bgk_correction(s, n, cf_full, w_full, prm):
+    """Plain BGK (verification only): add (1 - omega)(f - f^eq - f^neq,reg), the
+    non-equilibrium the regularization discards. A separate scalar pass keeps this branch out
+    of the vectorized collision loop (it cost 8 % there)."""
+    one = prm[P_ONE]
+    two = prm[P_TWO]
+    zero = prm[P_ZERO]
+    cs2 = prm[P_CS2]
+    inv_cs2 = prm[P_INV_CS2]
+    inv_2lam = prm[P_INV_2LAM]
+    eq_iso = prm[P_EQ_ISO]
+    rho_ref = prm[P_RHO0]
+    for kk in range(n):
+        rho = s[R_RHO, kk]
+        ux = s[R_UX, kk]
+        uy = s[R_UY, kk]
+        uz = s[R_UZ, kk]
+        a = one - s[R_OMEGA, kk]  # the relaxation rate the second loop left
+        pxx = zero
+        pyy = zero
+        pzz = zero
+        pxy = zero
+        pxz = zero
+        pyz = zero
+        jx = zero
+        jy = zero
+        jz = zero
+        for q in range(19):
+            fq = s[R_FIN + q, kk]
+            cx = cf_full[q, 0]
+            cy = cf_full[q, 1]
+            cz = cf_full[q, 2]
+            jx += cx * fq
+            jy += cy * fq
+            jz += cz * fq
+            pxx += cx * cx * fq
+            pyy += cy * cy * fq
+            pzz += cz * cz * fq
+            pxy += cx * cy * fq
+            pxz += cx * cz * fq
+            pyz += cy * cz * fq
+        usq = ux * ux + uy * uy + uz * uz
+        # moments of the stored f - w rho_0, as in the collision above
+        iso = (rho - rho_ref) * cs2 + rho * eq_iso * usq
+        # f^eq + f^neq,reg - w rho_0 with the raw Pi^neq: w [A0 + c.A1 + c c : A2]
+        a0 = (rho - rho_ref) - rho * cs2 * usq * inv_2lam - cs2 * (pxx + pyy + pzz - (two + one) * iso - rho * usq) * inv_2lam
+        for q in range(19):
+            cx = cf_full[q, 0]
+            cy = cf_full[q, 1]
+            cz = cf_full[q, 2]
+            proj = w_full[q] * (a0 + (cx * jx + cy * jy + cz * jz) * inv_cs2
+                                + ((cx * cx * (pxx - iso) + cy * cy * (pyy - iso) + cz * cz * (pzz - iso))
+                                   + two * (cx * cy * pxy + cx * cz * pxz + cy * cz * pyz)) * inv_2lam)
+            s[R_FOUT + q, kk] += a * (s[R_FIN + q, kk] - proj)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _write_back(s, f_dst, u_out, rho_out, nut_out, i, j, k0, n, nq, row_offset, own_class, prm):
+    """Write-back phase: the block's post-collision populations, Guo velocity, midpoint density
+    and eddy viscosity to the output arrays; solid nodes of mixed columns keep zeros."""
+    half = prm[P_HALF]
+    zero = prm[P_ZERO]
+    if own_class == 0:
+        for q in range(nq):
+            srow = s[R_FOUT + q + row_offset, :n]
+            dst = f_dst[q, i, j, k0:k0 + n]
+            for kk in range(n):
+                dst[kk] = srow[kk]
+        dr = rho_out[i, j, k0:k0 + n]
+        dn = nut_out[i, j, k0:k0 + n]
+        dx = u_out[0, i, j, k0:k0 + n]
+        dy = u_out[1, i, j, k0:k0 + n]
+        dz = u_out[2, i, j, k0:k0 + n]
+        for kk in range(n):
+            # the density of the step's midpoint: the mass source S enters half
+            # (as the Guo force does in u). Sum f alone reads S/2 c_s^2 low wherever
+            # f_phi > 0, measured as a pressure dip of 1.4e-3 lattice (1.6 W/A) on
+            # the layer holding the bed's bottom front.
+            dr[kk] = s[R_RHO, kk] + half * s[R_PHI, kk]
+            dn[kk] = s[R_NUT, kk]
+            dx[kk] = s[R_UX, kk]
+            dy[kk] = s[R_UY, kk]
+            dz[kk] = s[R_UZ, kk]
+    else:
+        for q in range(nq):
+            row = R_FOUT + q + row_offset
+            dst = f_dst[q, i, j]
+            for kk in range(n):
+                dst[k0 + kk] = s[row, kk] if s[R_FLUID, kk] > half else zero
+        for kk in range(n):
+            fluid_node = s[R_FLUID, kk] > half
+            k = k0 + kk
+            rho_out[i, j, k] = s[R_RHO, kk] + half * s[R_PHI, kk] if fluid_node else zero
+            nut_out[i, j, k] = s[R_NUT, kk] if fluid_node else zero
+            u_out[0, i, j, k] = s[R_UX, kk] if fluid_node else zero
+            u_out[1, i, j, k] = s[R_UY, kk] if fluid_node else zero
+            u_out[2, i, j, k] = s[R_UZ, kk] if fluid_node else zero
+
+
+
+
 def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_source,
                solid, fluidity, columns, column_class, wall_u, has_wall_u,
                c, cf, w, opp, row_offset, cf_full, w_full, pflags, hybrid, bgk,
@@ -214,32 +774,17 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
     scratch-row velocities and weights (rest first; weight 0 there on FCHC18). ``prm`` holds the
     scalars (P_*). With ``prefetch`` each column asks for the next column's source rows
     before its own gather (no change to any value).
+
+    The body is a table of contents: every z block of every column goes through the phases
+    above in order, each an inline function that reads and writes the block's scratch rows.
     """
     nq = c.shape[0]
     nx, ny, nz = solid.shape
     ncols = columns.shape[0]
     nchunks = min(nthreads, ncols)
     one = prm[P_ONE]
-    half = prm[P_HALF]
-    two = prm[P_TWO]
     zero = prm[P_ZERO]
-    cs2 = prm[P_CS2]
-    inv_cs2 = prm[P_INV_CS2]
-    inv_lam = prm[P_INV_LAM]
-    inv_2lam = prm[P_INV_2LAM]
-    eq_iso = prm[P_EQ_ISO]
-    kappa = prm[P_KAPPA]
-    tau0 = prm[P_TAU0]
-    tau0sq = tau0 * tau0
-    smag = prm[P_SMAG]
-    sigma = prm[P_SIGMA]
-    one_m_sigma = one - sigma
-    w0 = prm[P_W0]
-    wa = prm[P_WA]
-    wd = prm[P_WD]
     ramp = prm[P_RAMP]
-    rho_ref = prm[P_RHO0]
-    drho_anchor = prm[P_RHO_OUT] - rho_ref
     line = max(CACHE_LINE_BYTES // f_src.itemsize, 1)
     for chunk in prange(nchunks):
         c_lo = (chunk * ncols) // nchunks
@@ -267,54 +812,8 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                 # their gather is skipped (the known ones are gathered as everywhere else)
                 inlet_here = has_inlet and k0 == 0 and not solid[i, j, 0]
                 outlet_here = has_outlet and k0 + n == nz and not solid[i, j, nz - 1]
-                # ---- gather: pull streaming with half-way bounce-back (docs/model.md §7.1)
-                for q in range(nq):
-                    row = R_FIN + q + row_offset
-                    cz = c[q, 2]
-                    si, inside_i = _source_index(i, c[q, 0], nx, pflags[0])
-                    sj, inside_j = _source_index(j, c[q, 1], ny, pflags[1])
-                    inside = inside_i and inside_j
-                    src_class = 1
-                    if inside:
-                        src_class = column_class[si, sj]
-                    wall_term = zero
-                    if inside and has_wall_u and src_class != 0:
-                        wall_term = two * w[q] * prm[P_RHO0] * inv_cs2 * (
-                            cf[q, 0] * wall_u[0, si, sj] + cf[q, 1] * wall_u[1, si, sj]
-                            + cf[q, 2] * wall_u[2, si, sj])
-                    lo = max(0, cz - k0)
-                    hi = min(n, nz + cz - k0)
-                    off = k0 - cz
-                    # sliced views keep every loop index provably non-negative: numba's
-                    # negative-index wraparound select would otherwise defeat vectorization
-                    m = hi - lo
-                    srow = s[row, lo:hi]
-                    if src_class == 0:
-                        src = f_src[q, si, sj, lo + off:hi + off]
-                        for kk in range(m):
-                            srow[kk] = src[kk]
-                    elif src_class == 1:
-                        own = f_src[opp[q], i, j, k0 + lo:k0 + hi]
-                        for kk in range(m):
-                            srow[kk] = own[kk] + wall_term
-                    else:
-                        src = f_src[q, si, sj, lo + off:hi + off]
-                        own = f_src[opp[q], i, j, k0 + lo:k0 + hi]
-                        msrc = solid[si, sj, lo + off:hi + off]
-                        for kk in range(m):
-                            srow[kk] = own[kk] + wall_term if msrc[kk] else src[kk]
-                    # block edges whose source lies beyond the z ends (periodic wrap or closed end);
-                    # at an open end these are the unknown populations (c_z > 0 at the inlet,
-                    # c_z < 0 at the outlet) that the closures below write. Gathering them there
-                    # anyway cost 10 % of the paper pipe's step (scalar, one call per column for
-                    # each population with c_z != 0).
-                    if lo > 0 and not inlet_here:
-                        s[row, 0] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
-                                                c, w, opp, q, i, j, k0, pflags, prm)
-                    if hi < n and not outlet_here:
-                        s[row, n - 1] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
-                                                    c, w, opp, q, i, j, k0 + n - 1, pflags, prm)
-                # ---- open ends (docs/model.md §7.2, 7.3), unknown populations of layers 0 and nz-1.
+                _gather_block(s, f_src, solid, column_class, wall_u, has_wall_u, c, cf, w, opp,
+                              row_offset, pflags, prm, i, j, k0, n, inlet_here, outlet_here)
                 # The closures read the gathered populations of layers 1 and nz-2 from the
                 # scratch, where the block holds them untouched (the closures write only rows 0
                 # and n-1); a scalar gather of the 19 again took 20 % of the paper pipe's step
@@ -322,412 +821,30 @@ def _fused_step(f_src, f_dst, u_prev, u_out, rho_out, nut_out, force, mass_sourc
                 # block holds layer 1, and a last block of n >= 2 nodes holds layer nz-2 apart
                 # from the inlet's row 0.
                 if inlet_here:
-                    for q in range(nq):
-                        neighbour[q] = s[R_FIN + q + row_offset, 1]
-                    drho1, jx1, jy1, jz1 = _node_moments(neighbour, cf, nq)
-                    rho1 = rho_ref + drho1
-                    for q in range(nq):
-                        if c[q, 2] > 0:
-                            if inlet_closure == CLOSURE_EXTRAPOLATION:
-                                # bare momentum of layer 1: its Guo velocity is u_in by
-                                # construction and would reduce this to the zero-gradient copy
-                                s[R_FIN + q + row_offset, 0] = (
-                                    _equilibrium_deviation(q, drho1, zero, zero, uin_column, cf, w, prm)
-                                    + neighbour[q]
-                                    - _equilibrium_deviation(q, drho1, jx1 / rho1, jy1 / rho1, jz1 / rho1,
-                                                             cf, w, prm))
-                            else:
-                                s[R_FIN + q + row_offset, 0] = neighbour[q]
+                    _inlet_closure(s, neighbour, c, cf, w, row_offset, prm, uin_column,
+                                   inlet_closure)
                 if outlet_here:
-                    if n >= 2:
-                        for q in range(nq):
-                            neighbour[q] = s[R_FIN + q + row_offset, n - 2]
-                    else:  # a last block of one node (nz = BLOCK m + 1): layer nz-2 is in the one before
-                        for q in range(nq):
-                            neighbour[q] = _gather_one(f_src, solid, column_class, wall_u, has_wall_u,
-                                                       c, w, opp, q, i, j, nz - 2, pflags, prm)
-                    drho2, jx2, jy2, jz2 = _node_moments(neighbour, cf, nq)
-                    rho2 = rho_ref + drho2
-                    ux2 = jx2 / rho2
-                    uy2 = jy2 / rho2
-                    uz2 = jz2 / rho2
-                    for q in range(nq):
-                        if c[q, 2] < 0:
-                            if outlet_closure == CLOSURE_EXTRAPOLATION:
-                                s[R_FIN + q + row_offset, n - 1] = (
-                                    _equilibrium_deviation(q, drho_anchor, ux2, uy2, uz2, cf, w, prm)
-                                    + neighbour[q]
-                                    - _equilibrium_deviation(q, drho2, ux2, uy2, uz2, cf, w, prm))
-                            else:
-                                s[R_FIN + q + row_offset, n - 1] = neighbour[q]
-                # ---- per-node inputs
-                fx_col = force[0, i, j, k0:k0 + n]
-                fy_col = force[1, i, j, k0:k0 + n]
-                fz_col = force[2, i, j, k0:k0 + n]
-                phi_col = mass_source[i, j, k0:k0 + n]
-                fl_col = fluidity[i, j]
-                fl_blk = fl_col[k0:k0 + n]
-                for kk in range(n):
-                    s[R_FX, kk] = fx_col[kk]
-                    s[R_FY, kk] = fy_col[kk]
-                    s[R_FZ, kk] = fz_col[kk]
-                    s[R_PHI, kk] = phi_col[kk]
-                    s[R_GAIN, kk] = zero
-                    s[R_UIN, kk] = uin_column
-                if own_class != 0:  # the fluid flag row is only read by the mixed-column write-back
-                    for kk in range(n):
-                        s[R_FLUID, kk] = fl_blk[kk]
-                if has_inlet and k0 <= k_in < k0 + n and not solid[i, j, k_in]:
-                    s[R_GAIN, k_in - k0] = one
-                # ---- finite-difference strain of the previous velocity (hybrid, docs/model.md §7.2):
-                # central differences, one-sided next to solids and open ends, 0 between two solids
+                    _outlet_closure(s, neighbour, f_src, solid, column_class, wall_u, has_wall_u,
+                                    c, cf, w, opp, row_offset, pflags, prm, i, j, n,
+                                    outlet_closure)
+                _block_inputs(s, force, mass_source, fluidity, solid, i, j, k0, n, own_class,
+                              uin_column, has_inlet, k_in, prm)
                 if hybrid:
-                    blk = slice(k0, k0 + n)
-                    ux0 = u_prev[0, i, j, blk]
-                    uy0 = u_prev[1, i, j, blk]
-                    uz0 = u_prev[2, i, j, blk]
-                    uxp = u_prev[0, ip, j, blk]
-                    uyp = u_prev[1, ip, j, blk]
-                    uzp = u_prev[2, ip, j, blk]
-                    uxm = u_prev[0, im, j, blk]
-                    uym = u_prev[1, im, j, blk]
-                    uzm = u_prev[2, im, j, blk]
-                    vxp = u_prev[0, i, jp, blk]
-                    vyp = u_prev[1, i, jp, blk]
-                    vzp = u_prev[2, i, jp, blk]
-                    vxm = u_prev[0, i, jm, blk]
-                    vym = u_prev[1, i, jm, blk]
-                    vzm = u_prev[2, i, jm, blk]
-                    flxp = fluidity[ip, j, blk]
-                    flxm = fluidity[im, j, blk]
-                    flyp = fluidity[i, jp, blk]
-                    flym = fluidity[i, jm, blk]
-                    interior_column = (wxp * wxm * wyp * wym == one and column_class[ip, j] == 0
-                                       and column_class[im, j] == 0 and column_class[i, jp] == 0
-                                       and column_class[i, jm] == 0)
-                    if interior_column:
-                        # all four neighbour columns fluid: plain central differences
-                        for kk in range(n):
-                            dux_dx = half * (uxp[kk] - uxm[kk])
-                            duy_dx = half * (uyp[kk] - uym[kk])
-                            duz_dx = half * (uzp[kk] - uzm[kk])
-                            dux_dy = half * (vxp[kk] - vxm[kk])
-                            duy_dy = half * (vyp[kk] - vym[kk])
-                            duz_dy = half * (vzp[kk] - vzm[kk])
-                            s[R_SXX, kk] = dux_dx
-                            s[R_SYY, kk] = duy_dy
-                            s[R_SXY, kk] = half * (dux_dy + duy_dx)
-                            s[R_SXZ, kk] = half * duz_dx
-                            s[R_SYZ, kk] = half * duz_dy
-                    for kk in range(n if not interior_column else 0):
-                        ap = wxp * flxp[kk]
-                        am = wxm * flxm[kk]
-                        gx = one - half * ap * am
-                        dux_dx = (ap * (uxp[kk] - ux0[kk]) + am * (ux0[kk] - uxm[kk])) * gx
-                        duy_dx = (ap * (uyp[kk] - uy0[kk]) + am * (uy0[kk] - uym[kk])) * gx
-                        duz_dx = (ap * (uzp[kk] - uz0[kk]) + am * (uz0[kk] - uzm[kk])) * gx
-                        bp = wyp * flyp[kk]
-                        bm = wym * flym[kk]
-                        gy = one - half * bp * bm
-                        dux_dy = (bp * (vxp[kk] - ux0[kk]) + bm * (ux0[kk] - vxm[kk])) * gy
-                        duy_dy = (bp * (vyp[kk] - uy0[kk]) + bm * (uy0[kk] - vym[kk])) * gy
-                        duz_dy = (bp * (vzp[kk] - uz0[kk]) + bm * (uz0[kk] - vzm[kk])) * gy
-                        s[R_SXX, kk] = dux_dx
-                        s[R_SYY, kk] = duy_dy
-                        s[R_SXY, kk] = half * (dux_dy + duy_dx)
-                        s[R_SXZ, kk] = half * duz_dx
-                        s[R_SYZ, kk] = half * duz_dy
-                    # z derivatives: interior of the column vectorizes, the two ends are scalar
-                    lo = 0
-                    hi = n
-                    if k0 == 0:
-                        lo = 1
-                    if k0 + n == nz:
-                        hi = n - 1
-                    m = hi - lo
-                    if m > 0:
-                        zs = slice(k0 + lo - 1, k0 + hi + 1)  # the interior plus one halo node each side
-                        uxz = u_prev[0, i, j, zs]
-                        uyz = u_prev[1, i, j, zs]
-                        uzz = u_prev[2, i, j, zs]
-                        flz = fl_col[zs]
-                        sxz = s[R_SXZ, lo:hi]
-                        syz = s[R_SYZ, lo:hi]
-                        szz = s[R_SZZ, lo:hi]
-                        for kk in range(m):
-                            cp = flz[kk + 2]
-                            cm = flz[kk]
-                            gz = one - half * cp * cm
-                            szz[kk] = (cp * (uzz[kk + 2] - uzz[kk + 1]) + cm * (uzz[kk + 1] - uzz[kk])) * gz
-                            sxz[kk] += half * (cp * (uxz[kk + 2] - uxz[kk + 1]) + cm * (uxz[kk + 1] - uxz[kk])) * gz
-                            syz[kk] += half * (cp * (uyz[kk + 2] - uyz[kk + 1]) + cm * (uyz[kk + 1] - uyz[kk])) * gz
-                    uxc = u_prev[0, i, j]
-                    uyc = u_prev[1, i, j]
-                    uzc = u_prev[2, i, j]
-                    for kk in range(n):
-                        if kk >= lo and kk < hi:
-                            continue
-                        k = k0 + kk
-                        kp, cp = _neighbour(k, 1, nz, pflags[2], one, zero)
-                        km, cm = _neighbour(k, -1, nz, pflags[2], one, zero)
-                        cp = cp * fl_col[kp]
-                        cm = cm * fl_col[km]
-                        gz = one - half * cp * cm
-                        s[R_SZZ, kk] = (cp * (uzc[kp] - uzc[k]) + cm * (uzc[k] - uzc[km])) * gz
-                        s[R_SXZ, kk] += half * (cp * (uxc[kp] - uxc[k]) + cm * (uxc[k] - uxc[km])) * gz
-                        s[R_SYZ, kk] += half * (cp * (uyc[kp] - uyc[k]) + cm * (uyc[k] - uyc[km])) * gz
-                # ---- collision (docs/model.md §1.3, 1.4, 2, 7.2): scratch only, vectorizes over kk.
-                # Three loops, handing values on through scratch rows whose inputs are spent: in
-                # one loop of 434 instructions per 4 nodes (AVX2) the core could not overlap an
-                # iteration's chain of divisions and roots with the next iteration; split, the
-                # kernel took 0.80 of its time from the caches and 0.92-0.96 on the paper pipe
-                # (bitwise the same values).
-                # first: moments, force, velocity and the raw non-equilibrium stress
-                for kk in range(n):
-                    f0 = s[0, kk]
-                    f1 = s[1, kk]
-                    f2 = s[2, kk]
-                    f3 = s[3, kk]
-                    f4 = s[4, kk]
-                    f5 = s[5, kk]
-                    f6 = s[6, kk]
-                    f7 = s[7, kk]
-                    f8 = s[8, kk]
-                    f9 = s[9, kk]
-                    f10 = s[10, kk]
-                    f11 = s[11, kk]
-                    f12 = s[12, kk]
-                    f13 = s[13, kk]
-                    f14 = s[14, kk]
-                    f15 = s[15, kk]
-                    f16 = s[16, kk]
-                    f17 = s[17, kk]
-                    f18 = s[18, kk]
-                    # rows 1..18 follow MOVING_VELOCITIES
-                    sx = f1 + f2
-                    sy = f3 + f4
-                    sz = f5 + f6
-                    dxy = f7 + f8 + f9 + f10
-                    dxz = f11 + f12 + f13 + f14
-                    dyz = f15 + f16 + f17 + f18
-                    # the stored values are f - w rho_0 (FluidSolver): their sum is rho - rho_0,
-                    # their second moment Pi - rho_0 c_s^2 I; the first moment is j itself
-                    drho = f0 + sx + sy + sz + dxy + dxz + dyz
-                    rho = rho_ref + drho
-                    jx = (f1 - f2) + (f7 - f8) + (f9 - f10) + (f11 - f12) + (f13 - f14)
-                    jy = (f3 - f4) + (f7 - f8) - (f9 - f10) + (f15 - f16) + (f17 - f18)
-                    jz = (f5 - f6) + (f11 - f12) - (f13 - f14) + (f15 - f16) - (f17 - f18)
-                    pxx = sx + dxy + dxz
-                    pyy = sy + dxy + dyz
-                    pzz = sz + dxz + dyz
-                    pxy = (f7 + f8) - (f9 + f10)
-                    pxz = (f11 + f12) - (f13 + f14)
-                    pyz = (f15 + f16) - (f17 + f18)
-                    # total force: the inlet plane overrides it with 2 rho (u_in - u*) (docs/model.md §7.2)
-                    g = s[R_GAIN, kk]
-                    keep = one - g
-                    fx = keep * s[R_FX, kk] - g * two * jx
-                    fy = keep * s[R_FY, kk] - g * two * jy
-                    fz = keep * s[R_FZ, kk] + g * two * (rho * s[R_UIN, kk] - jz)
-                    inv_rho = one / rho
-                    ux = (jx + half * fx) * inv_rho
-                    uy = (jy + half * fy) * inv_rho
-                    uz = (jz + half * fz) * inv_rho
-                    usq = ux * ux + uy * uy + uz * uz
-                    # raw non-equilibrium second moment against f^eq(rho, u) (docs/model.md §1.2, 1.3);
-                    # iso is the isotropic part of Pi^eq less the stored rho_0 c_s^2
-                    iso = drho * cs2 + rho * eq_iso * usq
-                    nxx = pxx - iso - rho * ux * ux
-                    nyy = pyy - iso - rho * uy * uy
-                    nzz = pzz - iso - rho * uz * uz
-                    nxy = pxy - rho * ux * uy
-                    nxz = pxz - rho * ux * uz
-                    nyz = pyz - rho * uy * uz
-                    s[R_FX, kk] = fx
-                    s[R_FY, kk] = fy
-                    s[R_FZ, kk] = fz
-                    s[R_DRHO, kk] = drho
-                    s[R_INV_RHO, kk] = inv_rho
-                    s[R_NXX, kk] = nxx
-                    s[R_NYY, kk] = nyy
-                    s[R_NZZ, kk] = nzz
-                    s[R_NXY, kk] = nxy
-                    s[R_NXZ, kk] = nxz
-                    s[R_NYZ, kk] = nyz
-                    s[R_RHO, kk] = rho
-                    s[R_UX, kk] = ux
-                    s[R_UY, kk] = uy
-                    s[R_UZ, kk] = uz
-                # second: the eddy viscosity (it waits on three roots and divisions in a row)
-                for kk in range(n):
-                    rho, ux, uy, uz, fx, fy, fz = _handed_on_state(s, kk)
-                    inv_rho = s[R_INV_RHO, kk]
-                    nxx, nyy, nzz, nxy, nxz, nyz = _symmetric_tensor_rows(s, R_NXX, kk)
-                    hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
-                    # Smagorinsky from the forcing-corrected stress (docs/model.md §2)
-                    qxx = nxx + hxx
-                    qyy = nyy + hyy
-                    qzz = nzz + hzz
-                    qxy = nxy + hxy
-                    qxz = nxz + hxz
-                    qyz = nyz + hyz
-                    qnorm = np.sqrt(two * (qxx * qxx + qyy * qyy + qzz * qzz
-                                           + two * (qxy * qxy + qxz * qxz + qyz * qyz)))
-                    tau = half * (tau0 + np.sqrt(tau0sq + smag * qnorm * inv_rho))
-                    om = one / tau
-                    # hybrid blend with the finite-difference stress (docs/model.md §7.2; kappa, not
-                    # c_s^2, so that FCHC18 gets -2 rho nu S as well); sigma = 1 switches it off
-                    cfd = -two * rho * kappa * tau * one_m_sigma
-                    mxx = sigma * nxx + cfd * s[R_SXX, kk] - one_m_sigma * hxx
-                    myy = sigma * nyy + cfd * s[R_SYY, kk] - one_m_sigma * hyy
-                    mzz = sigma * nzz + cfd * s[R_SZZ, kk] - one_m_sigma * hzz
-                    mxy = sigma * nxy + cfd * s[R_SXY, kk] - one_m_sigma * hxy
-                    mxz = sigma * nxz + cfd * s[R_SXZ, kk] - one_m_sigma * hxz
-                    myz = sigma * nyz + cfd * s[R_SYZ, kk] - one_m_sigma * hyz
-                    s[R_MXX, kk] = mxx
-                    s[R_MYY, kk] = myy
-                    s[R_MZZ, kk] = mzz
-                    s[R_MXY, kk] = mxy
-                    s[R_MXZ, kk] = mxz
-                    s[R_MYZ, kk] = myz
-                    s[R_OMEGA, kk] = om
-                    s[R_NUT, kk] = kappa * (tau - tau0)
-                # third: the post-collision populations
-                for kk in range(n):
-                    drho = s[R_DRHO, kk]
-                    rho, ux, uy, uz, fx, fy, fz = _handed_on_state(s, kk)
-                    om = s[R_OMEGA, kk]
-                    mxx, myy, mzz, mxy, mxz, myz = _symmetric_tensor_rows(s, R_MXX, kk)
-                    usq = ux * ux + uy * uy + uz * uz
-                    hxx, hyy, hzz, hxy, hxz, hyz = _forcing_stress(ux, uy, uz, fx, fy, fz, half)
-                    # f* = f^eq + (1 - om) f^neq,reg + S^F + S^m, all of the form
-                    # w_q [p0 + c.p1 + c c : p2]; the first-order terms combine to (rho u + F/2)
-                    # plus f_phi u, i.e. the momentum gain is exactly F (docs/model.md §1.3 step 3)
-                    a = one - om
-                    b = one - half * om
-                    rp = rho + s[R_PHI, kk]
-                    # p0 less rho_0: the values written are f* - w rho_0 again
-                    p0 = (drho + s[R_PHI, kk] - rp * cs2 * usq * inv_2lam - a * cs2 * (mxx + myy + mzz) * inv_2lam
-                          - b * cs2 * (ux * fx + uy * fy + uz * fz) * inv_lam)
-                    p1x = (rp * ux + half * fx) * inv_cs2
-                    p1y = (rp * uy + half * fy) * inv_cs2
-                    p1z = (rp * uz + half * fz) * inv_cs2
-                    p2xx = (rp * ux * ux + a * mxx + two * b * hxx) * inv_2lam
-                    p2yy = (rp * uy * uy + a * myy + two * b * hyy) * inv_2lam
-                    p2zz = (rp * uz * uz + a * mzz + two * b * hzz) * inv_2lam
-                    p2xy = (rp * ux * uy + a * mxy + two * b * hxy) * inv_2lam
-                    p2xz = (rp * ux * uz + a * mxz + two * b * hxz) * inv_2lam
-                    p2yz = (rp * uy * uz + a * myz + two * b * hyz) * inv_2lam
-                    s[R_FOUT + 0, kk] = w0 * p0
-                    ex = p0 + p2xx
-                    ey = p0 + p2yy
-                    ez = p0 + p2zz
-                    s[R_FOUT + 1, kk] = wa * (ex + p1x)
-                    s[R_FOUT + 2, kk] = wa * (ex - p1x)
-                    s[R_FOUT + 3, kk] = wa * (ey + p1y)
-                    s[R_FOUT + 4, kk] = wa * (ey - p1y)
-                    s[R_FOUT + 5, kk] = wa * (ez + p1z)
-                    s[R_FOUT + 6, kk] = wa * (ez - p1z)
-                    exy = p0 + p2xx + p2yy
-                    exz = p0 + p2xx + p2zz
-                    eyz = p0 + p2yy + p2zz
-                    txy = two * p2xy
-                    txz = two * p2xz
-                    tyz = two * p2yz
-                    s[R_FOUT + 7, kk] = wd * (exy + txy + p1x + p1y)
-                    s[R_FOUT + 8, kk] = wd * (exy + txy - p1x - p1y)
-                    s[R_FOUT + 9, kk] = wd * (exy - txy + p1x - p1y)
-                    s[R_FOUT + 10, kk] = wd * (exy - txy - p1x + p1y)
-                    s[R_FOUT + 11, kk] = wd * (exz + txz + p1x + p1z)
-                    s[R_FOUT + 12, kk] = wd * (exz + txz - p1x - p1z)
-                    s[R_FOUT + 13, kk] = wd * (exz - txz + p1x - p1z)
-                    s[R_FOUT + 14, kk] = wd * (exz - txz - p1x + p1z)
-                    s[R_FOUT + 15, kk] = wd * (eyz + tyz + p1y + p1z)
-                    s[R_FOUT + 16, kk] = wd * (eyz + tyz - p1y - p1z)
-                    s[R_FOUT + 17, kk] = wd * (eyz - tyz + p1y - p1z)
-                    s[R_FOUT + 18, kk] = wd * (eyz - tyz - p1y + p1z)
-                # ---- plain BGK (verification only): add (1 - om)(f - f^eq - f^neq,reg), i.e.
-                # the non-equilibrium the regularization discards. A separate scalar pass keeps
-                # this branch out of the vectorized collision loop (it cost 8 % there).
+                    _strain_block(s, u_prev, fluidity, column_class, i, j, k0, n, ip, im, jp, jm,
+                                  wxp, wxm, wyp, wym, pflags[2], prm)
+                # The collision (docs/model.md §1.3, 1.4, 2, 7.2) reads and writes the scratch
+                # only and vectorizes over the block. It is three loops, handing values on
+                # through scratch rows whose inputs are spent: in one loop of 434 instructions
+                # per 4 nodes (AVX2) the core could not overlap an iteration's chain of
+                # divisions and roots with the next iteration; split, the kernel took 0.80 of
+                # its time from the caches and 0.92-0.96 on the paper pipe (bitwise the same).
+                _moments_and_velocity(s, n, prm)
+                _eddy_viscosity(s, n, prm)
+                _post_collision(s, n, prm)
                 if bgk:
-                    for kk in range(n):
-                        rho = s[R_RHO, kk]
-                        ux = s[R_UX, kk]
-                        uy = s[R_UY, kk]
-                        uz = s[R_UZ, kk]
-                        a = one - s[R_OMEGA, kk]  # the relaxation rate the second loop left
-                        pxx = zero
-                        pyy = zero
-                        pzz = zero
-                        pxy = zero
-                        pxz = zero
-                        pyz = zero
-                        jx = zero
-                        jy = zero
-                        jz = zero
-                        for q in range(19):
-                            fq = s[R_FIN + q, kk]
-                            cx = cf_full[q, 0]
-                            cy = cf_full[q, 1]
-                            cz = cf_full[q, 2]
-                            jx += cx * fq
-                            jy += cy * fq
-                            jz += cz * fq
-                            pxx += cx * cx * fq
-                            pyy += cy * cy * fq
-                            pzz += cz * cz * fq
-                            pxy += cx * cy * fq
-                            pxz += cx * cz * fq
-                            pyz += cy * cz * fq
-                        usq = ux * ux + uy * uy + uz * uz
-                        # moments of the stored f - w rho_0, as in the collision above
-                        iso = (rho - rho_ref) * cs2 + rho * eq_iso * usq
-                        # f^eq + f^neq,reg - w rho_0 with the raw Pi^neq: w [A0 + c.A1 + c c : A2]
-                        a0 = (rho - rho_ref) - rho * cs2 * usq * inv_2lam - cs2 * (pxx + pyy + pzz - (two + one) * iso - rho * usq) * inv_2lam
-                        for q in range(19):
-                            cx = cf_full[q, 0]
-                            cy = cf_full[q, 1]
-                            cz = cf_full[q, 2]
-                            proj = w_full[q] * (a0 + (cx * jx + cy * jy + cz * jz) * inv_cs2
-                                                + ((cx * cx * (pxx - iso) + cy * cy * (pyy - iso) + cz * cz * (pzz - iso))
-                                                   + two * (cx * cy * pxy + cx * cz * pxz + cy * cz * pyz)) * inv_2lam)
-                            s[R_FOUT + q, kk] += a * (s[R_FIN + q, kk] - proj)
-                # ---- write back; solid nodes of mixed columns keep zeros
-                if own_class == 0:
-                    for q in range(nq):
-                        srow = s[R_FOUT + q + row_offset, :n]
-                        dst = f_dst[q, i, j, k0:k0 + n]
-                        for kk in range(n):
-                            dst[kk] = srow[kk]
-                    dr = rho_out[i, j, k0:k0 + n]
-                    dn = nut_out[i, j, k0:k0 + n]
-                    dx = u_out[0, i, j, k0:k0 + n]
-                    dy = u_out[1, i, j, k0:k0 + n]
-                    dz = u_out[2, i, j, k0:k0 + n]
-                    for kk in range(n):
-                        # the density of the step's midpoint: the mass source S enters half
-                        # (as the Guo force does in u). Sum f alone reads S/2 c_s^2 low wherever
-                        # f_phi > 0, measured as a pressure dip of 1.4e-3 lattice (1.6 W/A) on
-                        # the layer holding the bed's bottom front.
-                        dr[kk] = s[R_RHO, kk] + half * s[R_PHI, kk]
-                        dn[kk] = s[R_NUT, kk]
-                        dx[kk] = s[R_UX, kk]
-                        dy[kk] = s[R_UY, kk]
-                        dz[kk] = s[R_UZ, kk]
-                else:
-                    for q in range(nq):
-                        row = R_FOUT + q + row_offset
-                        dst = f_dst[q, i, j]
-                        for kk in range(n):
-                            dst[k0 + kk] = s[row, kk] if s[R_FLUID, kk] > half else zero
-                    for kk in range(n):
-                        fluid_node = s[R_FLUID, kk] > half
-                        k = k0 + kk
-                        rho_out[i, j, k] = s[R_RHO, kk] + half * s[R_PHI, kk] if fluid_node else zero
-                        nut_out[i, j, k] = s[R_NUT, kk] if fluid_node else zero
-                        u_out[0, i, j, k] = s[R_UX, kk] if fluid_node else zero
-                        u_out[1, i, j, k] = s[R_UY, kk] if fluid_node else zero
-                        u_out[2, i, j, k] = s[R_UZ, kk] if fluid_node else zero
+                    _bgk_correction(s, n, cf_full, w_full, prm)
+                _write_back(s, f_dst, u_out, rho_out, nut_out, i, j, k0, n, nq, row_offset,
+                            own_class, prm)
 
 
 # The serial case runs this same parallel compilation with numba's thread count set to 1: the
