@@ -155,7 +155,8 @@ def main(argv=None) -> int:
         return 0
 
     _configure_logging(args.quiet)
-    from .simulation import Interrupted, SimulationUnstable, run
+    from .reporters import SimulationUnstable
+    from .simulation import Interrupted, run
 
     try:
         command_line = ["fluidbed"] + list(argv if argv is not None else sys.argv[1:])

@@ -74,7 +74,8 @@ def fluidbed(config, out, *extra):
 def reference(tmp_path_factory):
     """The uninterrupted run's result, and the size of the bed's checkpoint."""
     from solver.config import load_config
-    from solver.simulation import FluidizedBed, Recorder, Watchdog, checkpoint_arrays
+    from solver.reporters import Recorder, Watchdog, checkpoint_arrays
+    from solver.simulation import FluidizedBed
 
     tmp = tmp_path_factory.mktemp("reference")
     config = tmp / "bed.yaml"
