@@ -77,6 +77,17 @@ def test_a_checkpoint_of_another_format_is_refused(tmp_path):
     assert checkpoint.FORMAT_VERSION in message
 
 
+def test_an_intact_checkpoint_of_the_previous_format_is_refused_naming_both(tmp_path, monkeypatch):
+    """Written by the previous version and checksummed correctly: only the version can tell
+    that its members mean something else (format 3 added the warnings' worst values)."""
+    path = tmp_path / "format2.npz"
+    monkeypatch.setattr(checkpoint, "FORMAT_VERSION", "fluidbed-checkpoint-2")
+    checkpoint.save(path, {"bed_step_index": np.array(5), "config_json": np.array("{}")})
+    monkeypatch.undo()
+    message = _refused(path, "format")
+    assert "'fluidbed-checkpoint-2'" in message and f"'{checkpoint.FORMAT_VERSION}'" in message
+
+
 def test_the_command_line_refuses_a_damaged_checkpoint_in_one_line_and_restart_overrides_it(
         tmp_path):
     config = tmp_path / "bed.yaml"
