@@ -289,6 +289,37 @@ def fit_summary(
     return fit_richardson_zaki(U, phi, sigma, absolute_sigma=absolute_sigma)
 
 
+def fit_variants(summary: xr.Dataset, *, weighted: bool = True) -> dict[str, Any]:
+    """The analysis part of the systematic error of n: the same summary fitted as the campaign
+    fits it (``weighted``, imposed U) and with each other defensible choice of the analysis.
+
+    Variants: the other weighting; the measured instead of the imposed superficial velocity;
+    the lowest and the highest velocity left out (the packed-bed end and the dilute end, where
+    the law holds least). ``n_systematic_analysis`` is the largest |n_variant - n|. It covers
+    the choices of the fit only, not the model's (resolution, closures, DEM, the start-up
+    window), which need other simulations. Returns a JSON-ready dict (NaN becomes None)."""
+    base = fit_summary(summary, weighted=weighted)
+    variants = {"the other weighting": fit_summary(summary, weighted=not weighted)}
+    if "superficial_velocity_measured" in summary:
+        variants["measured superficial velocity"] = fit_summary(summary, weighted=weighted,
+                                                                 velocity="measured")
+    order = np.argsort(np.asarray(summary[SUMMARY_DIMENSION].values, dtype=float))
+    if order.size >= 5:
+        variants["without the lowest and highest velocity"] = fit_summary(
+            summary.isel({SUMMARY_DIMENSION: np.sort(order[1:-1])}), weighted=weighted)
+    shifts = {name: fit.n - base.n for name, fit in variants.items()}
+    return _json_clean({
+        "n": base.n,
+        "n_stderr": base.n_stderr,
+        "weighted": weighted,
+        "variants": {name: {"n": fit.n, "n_stderr": fit.n_stderr, "u_t": fit.u_t,
+                            "n_shift": shifts[name]} for name, fit in variants.items()},
+        "n_systematic_analysis": max((abs(v) for v in shifts.values()), default=float("nan")),
+        "covers": "the fit's choices only (weighting, which velocity, end points); not the "
+                  "model's (resolution, closures, DEM, start-up window)",
+    })
+
+
 # ======================================================================================
 # Literature and the verdict
 def load_literature(source: str | os.PathLike | Mapping[str, Any] | None = None) -> dict[str, Any]:

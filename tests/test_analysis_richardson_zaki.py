@@ -209,3 +209,45 @@ def test_literature_file_values_match_the_implementation():
         assert abs(corr["n"][entry["key"]] - entry["expected_paper_case"]) <= 0.005
     for entry in lit["drag_laws"]:
         assert abs(corr["terminal_velocity"][entry["key"]]["u_t"] - entry["expected_paper_case"]) <= 5e-5
+
+
+# ------------------------------------------------------------------ analysis systematics
+def _summary(U, phi, sigma, U_measured=None):
+    import xarray as xr
+
+    return xr.Dataset(
+        {"bed_mean_solids_fraction": ("superficial_velocity", phi),
+         "bed_mean_solids_fraction_std": ("superficial_velocity", sigma),
+         "superficial_velocity_measured": ("superficial_velocity", U if U_measured is None else U_measured)},
+        coords={"superficial_velocity": U})
+
+
+def test_fit_variants_agree_on_data_that_obey_the_law():
+    U = richardson_zaki_velocity(PHI, 0.26, 2.5)
+    out = analysis.fit_variants(_summary(U, PHI, np.linspace(0.002, 0.02, PHI.size)))
+    assert out["n"] == pytest.approx(2.5, abs=1e-9)
+    assert set(out["variants"]) == {"the other weighting", "measured superficial velocity",
+                                    "without the lowest and highest velocity"}
+    assert out["n_systematic_analysis"] < 1e-9
+
+
+def test_fit_variants_measure_what_each_choice_moves():
+    """A dense end point off the law and a measured velocity 1 % high at the dilute end: each
+    variant's shift is the difference of two independent fits."""
+    U = richardson_zaki_velocity(PHI, 0.26, 2.5)
+    phi = PHI.copy()
+    phi[-1] += 0.03  # the densest bed, packed beyond the law
+    sigma = np.full(PHI.size, 0.005)
+    U_measured = U.copy()
+    U_measured[0] *= 1.01
+    out = analysis.fit_variants(_summary(U, phi, sigma, U_measured), weighted=False)
+    base = fit_richardson_zaki(U, phi).n
+    ends = fit_richardson_zaki(U[1:-1], phi[1:-1]).n
+    measured = fit_richardson_zaki(U_measured, phi).n
+    weighted = fit_richardson_zaki(U, phi, sigma=sigma).n
+    shifts = {k: v["n_shift"] for k, v in out["variants"].items()}
+    assert shifts["without the lowest and highest velocity"] == pytest.approx(ends - base, rel=1e-9)
+    assert shifts["measured superficial velocity"] == pytest.approx(measured - base, rel=1e-9)
+    assert shifts["the other weighting"] == pytest.approx(weighted - base, abs=1e-12)
+    assert out["n_systematic_analysis"] == pytest.approx(max(abs(v) for v in shifts.values()))
+    assert abs(ends - base) > 0.05  # the perturbed end point matters

@@ -1,8 +1,10 @@
 """Rule `fit`: results/summary.nc -> results/richardson_zaki.json.
 
 Thin adapter: solver.analysis.fit_summary (log-linear least squares, optionally weighted by
-each run's time-averaging standard error) and solver.analysis.rz_comparison (references and
-correlations of config/literature.yaml, evaluated for the campaign's bead, fluid and pipe).
+each run's time-averaging standard error), solver.analysis.rz_comparison (references and
+correlations of config/literature.yaml, evaluated for the campaign's bead, fluid and pipe) and
+solver.analysis.fit_variants (the fit's other choices: the analysis part of n's systematic
+error).
 """
 
 import json
@@ -11,7 +13,7 @@ import logging
 import numpy as np
 
 from solver.analysis import (BedProperties, SMOKE_TEST_WARNING, SUMMARY_DIMENSION, fit_summary,
-                             rz_comparison)
+                             fit_variants, rz_comparison)
 from solver.atomic import atomic_write
 from solver.cli import script_logging
 from solver.config import load_config
@@ -25,7 +27,8 @@ excluded = [float(v) / 100.0 for v in sm.params.exclude_velocities]  # cm/s -> m
 velocities = summary[SUMMARY_DIMENSION].values
 keep = ~np.isclose(velocities[:, None], np.asarray(excluded)[None, :], rtol=0, atol=5e-5).any(axis=1) \
     if excluded else np.ones(velocities.size, dtype=bool)
-fit = fit_summary(summary.isel({SUMMARY_DIMENSION: keep}), weighted=sm.params.weighted)
+fitted = summary.isel({SUMMARY_DIMENSION: keep})
+fit = fit_summary(fitted, weighted=sm.params.weighted)
 verdict = rz_comparison(fit, BedProperties.from_config(load_config(sm.params.run_config)),
                         literature=sm.input.literature)
 # point indices refer to the whole summary (the figure draws the excluded points open)
@@ -38,6 +41,8 @@ verdict["fit"]["points_excluded"] += [
     {"index": int(i), "reason": "excluded by the campaign config (fit.exclude_velocities)"}
     for i in np.flatnonzero(~keep)
 ]
+# the analysis part of n's systematic error: the same points under the fit's other choices
+verdict["systematics"] = fit_variants(fitted, weighted=sm.params.weighted)
 verdict["purpose"] = sm.params.purpose
 if sm.params.purpose == "smoke test":
     verdict["not_a_measurement"] = SMOKE_TEST_WARNING
