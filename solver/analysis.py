@@ -294,19 +294,24 @@ def fit_variants(summary: xr.Dataset, *, weighted: bool = True) -> dict[str, Any
     fits it (``weighted``, imposed U) and with each other defensible choice of the analysis.
 
     Variants: the other weighting; the measured instead of the imposed superficial velocity;
-    the lowest and the highest velocity left out (the packed-bed end and the dilute end, where
-    the law holds least). ``n_systematic_analysis`` is the largest |n_variant - n|. It covers
-    the choices of the fit only, not the model's (resolution, closures, DEM, the start-up
-    window), which need other simulations. Returns a JSON-ready dict (NaN becomes None)."""
+    the lowest and the highest velocity the fit used left out (the packed-bed end and the dilute
+    end, where the law holds least). A weighted variant also leaves out points without a
+    positive error, as the weighted fit does. ``n_systematic_analysis`` is the largest
+    |n_variant - n|. It covers the choices of the fit only, not the model's (resolution,
+    closures, DEM, the start-up window), which need other simulations. Returns a JSON-ready
+    dict (NaN becomes None)."""
     base = fit_summary(summary, weighted=weighted)
-    variants = {"the other weighting": fit_summary(summary, weighted=not weighted)}
+    variants = {}
+    if "bed_mean_solids_fraction_std" in summary:  # without errors both weightings are one fit
+        variants["the other weighting"] = fit_summary(summary, weighted=not weighted)
     if "superficial_velocity_measured" in summary:
         variants["measured superficial velocity"] = fit_summary(summary, weighted=weighted,
                                                                  velocity="measured")
-    order = np.argsort(np.asarray(summary[SUMMARY_DIMENSION].values, dtype=float))
-    if order.size >= 5:
+    used = np.asarray(base.indices)  # the rows the fit used, by increasing U
+    used = used[np.argsort(np.asarray(summary[SUMMARY_DIMENSION].values, dtype=float)[used])]
+    if used.size >= 5:
         variants["without the lowest and highest velocity"] = fit_summary(
-            summary.isel({SUMMARY_DIMENSION: np.sort(order[1:-1])}), weighted=weighted)
+            summary.isel({SUMMARY_DIMENSION: np.sort(used[1:-1])}), weighted=weighted)
     shifts = {name: fit.n - base.n for name, fit in variants.items()}
     return _json_clean({
         "n": base.n,

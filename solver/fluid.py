@@ -350,7 +350,7 @@ def _strain_block(s, u_prev, fluidity, column_class, i, j, k0, n, ip, im, jp, jm
     """Strain phase (hybrid, docs/model.md §7.2): the finite-difference strain rate of the
     previous step's velocity into rows R_S*: central differences, one-sided next to solids and
     open ends, 0 between two solids."""
-    nz = u_prev.shape[3]
+    nz = fluidity.shape[2]
     one = prm[P_ONE]
     half = prm[P_HALF]
     zero = prm[P_ZERO]
@@ -590,7 +590,7 @@ def _eddy_viscosity(s, n, prm):
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _post_collision(s, n, prm):
     """Post-collision phase (docs/model.md §1.3, 1.4, 3.1): f* = f^eq + (1 - omega) f^neq,reg
-    + S^F + S^m of every node, into rows R_FOUT (D3Q19 order, rest first)."""
+    + S^F + S^m of every node, into rows R_FOUT (rest first, then MOVING_VELOCITIES)."""
     one = prm[P_ONE]
     half = prm[P_HALF]
     two = prm[P_TWO]
@@ -674,7 +674,7 @@ def _bgk_correction(s, n, cf_full, w_full, prm):
         ux = s[R_UX, kk]
         uy = s[R_UY, kk]
         uz = s[R_UZ, kk]
-        a = one - s[R_OMEGA, kk]  # the relaxation rate the second loop left
+        a = one - s[R_OMEGA, kk]  # the relaxation rate _eddy_viscosity left
         pxx = zero
         pyy = zero
         pzz = zero
