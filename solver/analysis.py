@@ -413,6 +413,7 @@ def rz_comparison(
         },
         "provenance": {
             "solver_version": __version__,
+            "git_commit": _git_commit(),  # `fluidbed compare` reports it as the reference's
             "date_created": _utc_now(),
             "literature_file": str(literature) if isinstance(literature, (str, os.PathLike))
             else ("mapping" if literature is not None else str(DEFAULT_LITERATURE_PATH)),
