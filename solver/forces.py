@@ -301,6 +301,46 @@ def richardson_zaki_terminal_reynolds(superficial_reynolds, porosity):
     return math.exp(x)
 
 
+# the kernel's floor on ln Re_s: below Re_s = e^-60 the law is its Stokes limit to 1e-20, and
+# the floor keeps ln 0 = -inf out of the Newton residual (inf - inf)
+_RICHARDSON_ZAKI_LOG_REYNOLDS_FLOOR = -60.0
+
+
+@njit(cache=True, inline="always")
+def _richardson_zaki_drag_factors(log_reynolds, log_porosity, m, stokes, log_terminal,
+                                  terminal_power, drag_factor):
+    """The ``richardson_zaki`` law's K for the first ``m`` beads of a force-kernel chunk, given
+    the rows ln Re_p (interstitial) and ln eps; ``log_terminal`` and ``terminal_power`` are
+    scratch rows. The same Newton iteration as ``richardson_zaki_terminal_reynolds`` and the
+    same K as ``library_drag_factor``, written as loops over the rows with vecmath's exp so that
+    they vectorize: ln Re_s = ln Re_p + ln eps needs no logarithm, and each Newton step one
+    exponential (10 exponentials a bead in all, against 14 libm calls in the scalar closure)."""
+    # the first guess ln Re_t = ln Re_s - n(Re_s) ln eps
+    for t in range(m):
+        target = max(log_reynolds[t] + log_porosity[t], _RICHARDSON_ZAKI_LOG_REYNOLDS_FLOOR)
+        n = _rowe_exponent_of_power(0.175 * vecmath.exp(0.75 * target))
+        log_terminal[t] = target - n * log_porosity[t]
+    for _ in range(RICHARDSON_ZAKI_NEWTON_STEPS):
+        for t in range(m):
+            x = log_terminal[t]
+            log_eps = log_porosity[t]
+            target = max(log_reynolds[t] + log_eps, _RICHARDSON_ZAKI_LOG_REYNOLDS_FLOOR)
+            a = 0.175 * vecmath.exp(0.75 * x)
+            n = _rowe_exponent_of_power(a)
+            dn_dx = (ROWE_HIGH_REYNOLDS_LIMIT - 4.7) * 0.75 * a / ((1.0 + a) * (1.0 + a))
+            log_terminal[t] = x - (x + n * log_eps - target) / (1.0 + dn_dx * log_eps)
+    # K = (3/4) rho_f nu [C_D Re](Re_t) eps^(2 - n(Re_t)) / d^2, Clift-Gauvin's C_D Re
+    for t in range(m):
+        x = log_terminal[t]
+        n = _rowe_exponent_of_power(0.175 * vecmath.exp(0.75 * x))
+        terminal_power[t] = vecmath.exp((2.0 - n) * log_porosity[t])
+    for t in range(m):
+        x = log_terminal[t]
+        cd_re = (24.0 * (1.0 + 0.152 * vecmath.exp(0.677 * x))
+                 + 0.417 * vecmath.exp(x) / (1.0 + 5070.0 * vecmath.exp(-0.94 * x)))
+        drag_factor[t] = stokes / 24.0 * cd_re * terminal_power[t]
+
+
 @njit(cache=True)
 def library_drag_factor(slip_speed, solids_fraction, radius, viscosity, fluid_density, drag_law):
     """K = f_D / (u - v_p) of the published laws (``drag_factor_per_volume`` has the others);
@@ -473,12 +513,13 @@ def _rotational_drag_coefficient_times_rotation(relative_rotation, radius, visco
 # --------------------------------------------------------------------------------------------
 # Per-particle kernel
 # --------------------------------------------------------------------------------------------
-# beads per chunk of the force kernel: its 19 rows of 64 values (9.5 KiB) stay in L1
+# beads per chunk of the force kernel: its 21 rows of 64 values (10.5 KiB) stay in L1
 FORCE_CHUNK = 64
 (_ROW_SLIP, _ROW_ROTATION, _ROW_RE, _ROW_EPS, _ROW_RE_R, _ROW_LN_RE, _ROW_LN_EPS, _ROW_LN_RE_R,
  _ROW_GAUSSIAN, _ROW_RE_POWER, _ROW_MEI, _ROW_OBD_POWER, _ROW_EPS_POWER, _ROW_OBD,
- _ROW_VORTICITY, _ROW_DRAG, _ROW_SHEAR_LIFT, _ROW_ROTATION_LIFT, _ROW_TORQUE) = range(19)
-_NROWS = 19
+ _ROW_VORTICITY, _ROW_DRAG, _ROW_SHEAR_LIFT, _ROW_ROTATION_LIFT, _ROW_TORQUE, _ROW_LN_RE_T,
+ _ROW_RZ_EPS_POWER) = range(21)
+_NROWS = 21
 _TINY = 1e-300  # keeps vecmath.log's argument normal where Re is 0 (that log is then unused)
 
 
@@ -555,6 +596,8 @@ def fluid_particle_forces_kernel(
     n_clipped = 0
     superficial = 1.0 if drag_law == DRAG_LAW_SUPERFICIAL else 0.0
     power_offset = _porosity_power_offset(drag_law)
+    schiller_naumann = drag_law <= DRAG_LAW_MIXED  # superficial, paper, mixed
+    stokes = 18.0 * fluid_density * viscosity / (diameter * diameter)
     nchunks = (n + FORCE_CHUNK - 1) // FORCE_CHUNK
     for chunk in prange(nchunks):
         lo = chunk * FORCE_CHUNK
@@ -582,6 +625,8 @@ def fluid_particle_forces_kernel(
         shear_lift_factor = rows[_ROW_SHEAR_LIFT]
         rotation_lift_factor = rows[_ROW_ROTATION_LIFT]
         torque_factor = rows[_ROW_TORQUE]
+        log_terminal_reynolds = rows[_ROW_LN_RE_T]  # richardson_zaki's ln Re_t
+        terminal_porosity_power = rows[_ROW_RZ_EPS_POWER]  # and its eps^(2 - n(Re_t))
         clipped = 0
         # the chunk's beads as views: every loop index then counts from 0, provably
         # non-negative, so numba drops its negative-index wraparound select (as in fluid.py)
@@ -618,12 +663,15 @@ def fluid_particle_forces_kernel(
             log_reynolds[t] = ln_re if reynolds[t] > 0.0 else -math.inf
             log_porosity[t] = vecmath.log(porosity[t])
             log_rotation_reynolds[t] = vecmath.log(max(rotation_reynolds[t], _TINY))
-        # (3) the exponentials that need only the logarithms
+        # (3) the exponentials that need only the logarithms; the Schiller-Naumann forms' two
+        # only for those laws
+        if schiller_naumann:
+            for t in range(m):
+                # the drag's Re: superficial eps Re_p (DF) or Re_p; superficial is 0 or 1
+                log_drag_re = log_reynolds[t] + superficial * log_porosity[t]
+                gaussian[t] = vecmath.exp(_hindrance_gaussian_argument(log_drag_re))
+                reynolds_power[t] = vecmath.exp(SCHILLER_NAUMANN_EXPONENT * log_drag_re)
         for t in range(m):
-            # the drag's Re: superficial eps Re_p (DF) or Re_p; superficial is 0 or 1
-            log_drag_re = log_reynolds[t] + superficial * log_porosity[t]
-            gaussian[t] = vecmath.exp(_hindrance_gaussian_argument(log_drag_re))
-            reynolds_power[t] = vecmath.exp(SCHILLER_NAUMANN_EXPONENT * log_drag_re)
             obd_power[t] = vecmath.exp(_oesterle_bui_dinh_power_argument(log_reynolds[t],
                                                                            log_rotation_reynolds[t]))
         # exp(-Re_p/10) enters only Mei's branch for Re_p <= 40: taken for the chunks that
@@ -638,17 +686,30 @@ def fluid_particle_forces_kernel(
             for t in range(m):
                 mei_decay[t] = 0.0  # not used
         # (4) the two that need the first ones: eps^(offset - beta) and the lift's decay
+        if schiller_naumann:
+            for t in range(m):
+                beta = _hindrance_exponent_of_gaussian(gaussian[t])
+                porosity_power[t] = vecmath.exp((power_offset - beta) * log_porosity[t])
         for t in range(m):
-            beta = _hindrance_exponent_of_gaussian(gaussian[t])
-            porosity_power[t] = vecmath.exp((power_offset - beta) * log_porosity[t])
             obd_decay[t] = vecmath.exp(_oesterle_bui_dinh_argument(obd_power[t]))
         # (5) the scalar factors of the drag, the two lifts and the rotational drag, for every
         # bead (regime branches become selects; a lift's value where its slip, vorticity or
         # rotation is 0 is not used): a loop over the rows, which vectorizes like (2)-(4)
+        if schiller_naumann:
+            for t in range(m):
+                drag_factor[t] = _drag_factor_of_exponentials(
+                    slip_speed[t], porosity[t], reynolds[t], reynolds_power[t],
+                    porosity_power[t], radius, fluid_density, viscosity, drag_law)
+        elif drag_law == DRAG_LAW_RICHARDSON_ZAKI:
+            _richardson_zaki_drag_factors(log_reynolds, log_porosity, m, stokes,
+                                          log_terminal_reynolds, terminal_porosity_power,
+                                          drag_factor)
+        else:
+            # the other published laws (docs/model.md §4.1): one scalar closure per bead
+            for t in range(m):
+                drag_factor[t] = library_drag_factor(slip_speed[t], 1.0 - porosity[t], radius,
+                                                     viscosity, fluid_density, drag_law)
         for t in range(m):
-            drag_factor[t] = _drag_factor_of_exponentials(
-                slip_speed[t], porosity[t], reynolds[t], reynolds_power[t], porosity_power[t],
-                radius, fluid_density, viscosity, drag_law)
             shear_reynolds = diameter * diameter * vorticity_magnitude[t] / viscosity
             shear_lift_factor[t] = lift_shear_prefactor * (
                 SAFFMAN_MEI_CONSTANT / math.sqrt(shear_reynolds)
@@ -662,12 +723,6 @@ def fluid_particle_forces_kernel(
             )
             torque_factor[t] = torque_prefactor * _rotational_drag_coefficient_times_rotation(
                 relative_rotation[t], radius, viscosity)
-        # the published laws (docs/model.md §4.1) in one scalar closure per bead; the rows
-        # above serve the Schiller-Naumann forms
-        if drag_law > DRAG_LAW_MIXED:
-            for t in range(m):
-                drag_factor[t] = library_drag_factor(slip_speed[t], 1.0 - porosity[t], radius,
-                                                     viscosity, fluid_density, drag_law)
         # (6) the forces
         for t in range(m):
             dux, duy, duz, wx, wy, wz, ox, oy, oz = _slip_vorticity_rotation(u_f, v_p, w_f,

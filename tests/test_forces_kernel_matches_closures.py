@@ -138,11 +138,12 @@ def test_torque_is_the_rotational_drag_closure():
     assert not np.any(out.particle_force)
 
 
-def test_bead_at_rest_in_still_fluid_takes_the_stokes_limits():
-    # Re_p = 0 (ln Re_p = -inf inside the kernel): no force, no NaN
+@pytest.mark.parametrize("drag_law", forces.DRAG_LAWS)
+def test_bead_at_rest_in_still_fluid_takes_the_stokes_limits(drag_law):
+    # Re_p = 0 (ln Re_p = -inf inside the kernel): no force, no NaN, under every law
     state = ParticleState(np.full((2, 3), 5.0))
     zero = np.zeros((2, 3))
-    params = ParticleParameters(gravity=False)
+    params = ParticleParameters(gravity=False, drag_law=drag_law)
     out = forces.fluid_particle_forces(state, params, zero, zero, zero, np.array([0.0, 0.4]))
     for a in out[:3]:
         assert np.all(np.isfinite(a)) and not np.any(a)
@@ -151,3 +152,23 @@ def test_bead_at_rest_in_still_fluid_takes_the_stokes_limits():
         12.0 * params.viscosity / params.radius)
     assert math.isfinite(forces.drag_factor_per_volume(0.0, 0.4, params.radius, params.viscosity,
                                                        params.fluid_density, 0))
+
+
+@pytest.mark.parametrize("drag_law", forces.DRAG_LAWS)
+def test_drag_at_vanishing_slip_is_the_closures(drag_law):
+    # Re_p from 1e-30 to 1e-3: the richardson_zaki rows floor ln Re_s at -60, where the law is
+    # its Stokes limit; the kernel must still give the closure's K there
+    n = 8
+    state = ParticleState(np.full((n, 3), 5.0))
+    params = _only("drag", drag_law=drag_law)
+    slip = np.logspace(-30, -3, n) * params.viscosity / (2.0 * params.radius)
+    u = np.zeros((n, 3))
+    u[:, 2] = slip
+    phi = np.linspace(0.0, 0.55, n)
+    out = forces.fluid_particle_forces(state, params, u, np.zeros((n, 3)), np.zeros((n, 3)), phi)
+    code = forces.DRAG_LAW_CODES[drag_law]
+    for p in range(n):
+        k = forces.drag_factor_per_volume(float(slip[p]), float(phi[p]), params.radius,
+                                          params.viscosity, params.fluid_density, code)
+        np.testing.assert_allclose(out.particle_force[p, 2], params.volume * k * slip[p],
+                                   rtol=REL, atol=0)
