@@ -8,7 +8,8 @@ and float32 (benchmarks/lbm.py), lbmpy's generated D3Q19 kernels in float64 and 
 paper's box when the optional ``bench`` extra is installed, timed in turn with ours (plain SRT,
 the issue's comparison, and SRT + Smagorinsky + Guo forcing, the nearest model lbmpy
 generates), the DEM contact step at 45 000 beads
-(benchmarks/dem.py), one full coupled step of the paper case by phase with the coupling cost per
+(benchmarks/dem.py) and, with the same extra, timed in turn with LAMMPS's granular pair style
+on the same bed (benchmarks/dem_lammps.py; null, with the reason, without lammps), one full coupled step of the paper case by phase with the coupling cost per
 particle (benchmarks/coupled.py), the wall-clock seconds per simulated second of the paper case,
 and the projected wall time of the default campaign with `snakemake -j2` (one thread per job,
 two jobs at a time). Every figure is a median of repeats after warm-up. The machines are noisy:
@@ -34,6 +35,7 @@ sys.path.insert(0, str(HERE))
 
 import coupled  # noqa: E402
 import dem  # noqa: E402
+import dem_lammps  # noqa: E402
 import lbm  # noqa: E402
 
 
@@ -211,6 +213,9 @@ def main(argv=None):
     print("== DEM (benchmarks/dem.py)")
     dem_figures = dem.main(["--json", str(tmp / "dem.json"), "--repeats",
                             "3" if args.quick else "7"])
+    print("== DEM against LAMMPS (benchmarks/dem_lammps.py), 1 thread, in turn")
+    peer = dem_lammps.side_by_side(rounds=3 if args.quick else 5)
+    print(dem_lammps.report(peer))
     print("== coupled step of the paper case (benchmarks/coupled.py), 1 thread (one per job)")
     one = coupled.main(["--threads", "1", "--steps", "8" if args.quick else "20"])
     two = None
@@ -250,6 +255,9 @@ def main(argv=None):
         "lbmpy_les_mlups": {k: v["mlups"]["les"][0] for k, v in side.items()},
         "ours_mlups_side_by_side": {k: v["mlups"]["ours"][0] for k, v in side.items()},
         "dem_ns_per_particle_substep": dem_figures["dem_ns_per_particle_substep"],
+        "dem_lammps_over_ours": peer["lammps_over_ours"],
+        "dem_lammps_note": peer["lammps_note"],
+        "dem_vs_lammps": peer,
         "paper_wall_s_per_simulated_s": one["wall_s_per_simulated_s"],
         "paper_wall_s_per_simulated_s_2_threads": two["wall_s_per_simulated_s"] if two else None,
         "coupling_ns_per_particle": one["coupling_ns_per_particle"],
