@@ -453,7 +453,8 @@ def rz_comparison(
     (Richardson-Zaki 1954, Garside-Al-Dibouni, Khan-Richardson, Rowe): the difference
     n_fit - n_ref, that difference in standard errors, and whether n_ref lies within the
     fit's ``k_sigma`` (2) standard-error interval. The fitted u_t is compared with the
-    single-sphere u_t of ``drag_law``. A fit without a standard error (2 points) gives
+    single-sphere u_t of ``drag_law`` and with Richardson and Zaki's intercept for the pipe,
+    u_t 10^(-d/D) with u_t from Clift-Gauvin (``u_t_wall_corrected``). A fit without a standard error (2 points) gives
     ``within_interval: null``.
     """
     lit = load_literature(literature)
@@ -488,6 +489,9 @@ def rz_comparison(
     zenit = next((r for r in references if r["key"] == "zenit_1997"), None)
     target = lit.get("target_n_range")
     u_t_model = corr["u_t"]
+    # Richardson and Zaki's intercept for this pipe, from the standard drag curve (§9)
+    u_t_wall_corrected = (corr["terminal_velocity"]["clift_gauvin"]["u_t"]
+                          * 10.0 ** (-corr["d_over_D"]))
     result = {
         "fit": fit.to_dict(),
         "interval_k_sigma": k_sigma,
@@ -499,6 +503,8 @@ def rz_comparison(
             "u_t_single_sphere": u_t_model,
             "u_t_fit": fit.u_t,
             "relative_difference": fit.u_t / u_t_model - 1.0,
+            "u_t_wall_corrected": u_t_wall_corrected,
+            "relative_difference_wall_corrected": fit.u_t / u_t_wall_corrected - 1.0,
             "reference": lit.get("terminal_velocity_reference"),
         },
         "verdict": {

@@ -193,6 +193,18 @@ def n_rowe_1987(Re_t: float) -> float:
     return (4.7 + 0.41 * a) / (1.0 + 0.175 * a)
 
 
+#: the solver's drag laws (numerics.drag_law) whose single sphere is Schiller-Naumann's
+_SCHILLER_NAUMANN_LAWS = ("superficial", "DF", "paper", "mixed")
+
+
+def single_sphere_drag_law(drag_law: str) -> str:
+    """The single-sphere C_D of the solver's ``drag_law`` (docs/model.md §4.1) among
+    ``DRAG_LAWS``: Schiller-Naumann for the three Schiller-Naumann forms, Clift-Gauvin for
+    ``richardson_zaki``, which is built on it; the others (Dallavalle's C_D0, Tang's and
+    Beetstra's fits) have no entry here and get Clift-Gauvin, the standard drag curve."""
+    return "schiller_naumann" if drag_law in _SCHILLER_NAUMANN_LAWS else "clift_gauvin"
+
+
 def richardson_zaki_correlations(
     bed: BedProperties | Any = None, drag_law: str = "schiller_naumann"
 ) -> dict[str, Any]:

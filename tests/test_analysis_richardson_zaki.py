@@ -193,6 +193,28 @@ def test_rz_comparison_judges_each_reference():
     assert result["verdict"]["n_in_target_range"] is True
     assert result["terminal_velocity_comparison"]["u_t_single_sphere"] == pytest.approx(0.2717, abs=5e-5)
     assert result["fit"]["points_used"][0]["superficial_velocity"] == pytest.approx(U[0])
+    # Richardson and Zaki's intercept for the paper's pipe: Clift-Gauvin's 0.27050 m/s for the
+    # 2 mm glass bead in water (the Re_t = 541 root of C_D Re^2 = 4/3 Ar), times 10^(-2/101.6)
+    tv = result["terminal_velocity_comparison"]
+    assert tv["u_t_wall_corrected"] == pytest.approx(0.27050 * 10 ** (-2.0 / 101.6), abs=5e-5)
+    assert tv["relative_difference_wall_corrected"] == pytest.approx(
+        fit.u_t / tv["u_t_wall_corrected"] - 1.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("law, single", [("superficial", "schiller_naumann"),
+                                          ("DF", "schiller_naumann"), ("paper", "schiller_naumann"),
+                                          ("mixed", "schiller_naumann"),
+                                          ("richardson_zaki", "clift_gauvin"),
+                                          ("di_felice", "clift_gauvin"), ("tang", "clift_gauvin")])
+def test_each_drag_law_is_compared_with_its_own_single_sphere(law, single):
+    from solver.correlations import DRAG_LAWS, single_sphere_drag_law
+
+    assert single_sphere_drag_law(law) == single and single in DRAG_LAWS
+    fit = fit_richardson_zaki(richardson_zaki_velocity(PHI, 0.27, 2.4), PHI)
+    result = rz_comparison(fit, drag_law=single)
+    assert result["correlations"]["drag_law_for_Re_t"] == single
+    assert result["terminal_velocity_comparison"]["u_t_single_sphere"] == pytest.approx(
+        0.27050 if single == "clift_gauvin" else 0.27174, abs=5e-5)
 
 
 def test_rz_comparison_with_custom_literature_mapping():

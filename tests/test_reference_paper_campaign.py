@@ -120,7 +120,7 @@ def test_the_shipped_correlations_are_the_codes(verdict):
     now = richardson_zaki_correlations(BedProperties(
         d=bed["particle_diameter"], rho_p=bed["particle_density"], rho_f=bed["fluid_density"],
         nu=bed["kinematic_viscosity"], g=bed["gravity"], D=bed["pipe_diameter"],
-        count=bed["particle_count"]))
+        count=bed["particle_count"]), drag_law=shipped["drag_law_for_Re_t"])
     for key, n in now["n"].items():
         assert shipped["n"][key] == pytest.approx(n, rel=1e-12), key
     for reference in verdict["references"]:

@@ -17,6 +17,7 @@ from solver.analysis import (BedProperties, SMOKE_TEST_WARNING, SUMMARY_DIMENSIO
 from solver.atomic import atomic_write
 from solver.cli import script_logging
 from solver.config import load_config
+from solver.correlations import single_sphere_drag_law
 from solver.io import open_result
 
 script_logging(snakemake.log[0])  # noqa: F821 (snakemake is injected); one-line errors
@@ -29,8 +30,11 @@ keep = ~np.isclose(velocities[:, None], np.asarray(excluded)[None, :], rtol=0, a
     if excluded else np.ones(velocities.size, dtype=bool)
 fitted = summary.isel({SUMMARY_DIMENSION: keep})
 fit = fit_summary(fitted, weighted=sm.params.weighted)
-bed = BedProperties.from_config(load_config(sm.params.run_config))
-verdict = rz_comparison(fit, bed, literature=sm.input.literature)
+run_config = load_config(sm.params.run_config)
+bed = BedProperties.from_config(run_config)
+# u_t and the correlations' Re_t from the single sphere of the run's own drag law
+verdict = rz_comparison(fit, bed, literature=sm.input.literature,
+                        drag_law=single_sphere_drag_law(run_config.numerics.drag_law))
 # point indices refer to the whole summary (the figure draws the excluded points open)
 kept = np.flatnonzero(keep)
 for point in verdict["fit"]["points_used"]:
