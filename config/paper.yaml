@@ -34,7 +34,7 @@ numerics:
   hybrid_sigma: 0.99
   smagorinsky_constant: 0.1    # paper
   dem_substeps: 2              # 26 sub-steps per pair contact; the bed agrees with 10 to 1 % (README)
-  drag_law: superficial        # Di Felice form; the paper-literal form implies n ~ 3.6 (docs/model.md §4.1)
+  drag_law: richardson_zaki    # chosen a priori over Re_t 10-5000 (docs/model.md §4.1)
   precision: float32           # the bed within 0.5 % of float64, the step 12 % cheaper (README, convergence study)
   exclude_self_volume: false   # the paper keeps a bead's own volume in the hindrance it feels
   outlet: extrapolation        # anchored outlet; the paper's zero gradient drifts (docs/model.md §7.3)
