@@ -114,9 +114,9 @@ def overlapping_pairs_per_bead(position, radius):
     return len(cKDTree(position).query_pairs(2.0 * radius)) / len(position)
 
 
-def side_by_side(n=45000, solids_fraction=0.4, rounds=5, steps=3, params=None):
+def side_by_side(n=45000, solids_fraction=0.4, rounds=5, steps=3, params=None, triad=True):
     """The figures of the module docstring (a dict); the LAMMPS ones null, with the reason,
-    where lammps is missing."""
+    where lammps is missing. ``triad`` False leaves the bandwidth out (null)."""
     import numba
 
     numba.set_num_threads(1)
@@ -168,7 +168,8 @@ def side_by_side(n=45000, solids_fraction=0.4, rounds=5, steps=3, params=None):
     else:
         figures.update(lammps_ns_per_particle_substep=None, lammps_over_ours=None,
                        lammps_contacts_per_bead=None)
-    figures["triad_gbs_1_thread"] = bandwidth.measure_triad_bandwidth(threads=1) / 1e9
+    figures["triad_gbs_1_thread"] = (bandwidth.measure_triad_bandwidth(threads=1) / 1e9
+                                     if triad else None)
     figures["load_average"] = os.getloadavg()
     return figures
 
