@@ -102,13 +102,19 @@ def time_case(n, solids_fraction, threads, repeats, steps, params):
     }
 
 
+def random_force_inputs(n, seed=1):
+    """Beads and interpolated fields for timing the force closures: slips of a few mm/s to cm/s
+    in lattice units, phi uniform in [0, 0.5] (state, u, curl u, Du/Dt, phi)."""
+    rng = np.random.default_rng(seed)
+    state = ParticleState(rng.uniform(2, 20, (n, 3)), rng.normal(0, 5e-3, (n, 3)), rng.normal(0, 1e-3, (n, 3)))
+    u, w, a = (rng.normal(0, s, (n, 3)) for s in (5e-3, 5e-3, 1e-5))
+    return state, u, w, a, rng.uniform(0, 0.5, n)
+
+
 def time_fluid_forces(n, threads, repeats, params):
     """ns per particle of forces.fluid_particle_forces (all closures on) for random inputs."""
     numba.set_num_threads(threads)
-    rng = np.random.default_rng(1)
-    state = ParticleState(rng.uniform(2, 20, (n, 3)), rng.normal(0, 5e-3, (n, 3)), rng.normal(0, 1e-3, (n, 3)))
-    u, w, a = (rng.normal(0, s, (n, 3)) for s in (5e-3, 5e-3, 1e-5))
-    phi = rng.uniform(0, 0.5, n)
+    state, u, w, a, phi = random_force_inputs(n)
     out = fluid_particle_forces(state, params, u, w, a, phi)
     samples = []
     for _ in range(repeats):

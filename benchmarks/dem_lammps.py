@@ -9,11 +9,14 @@ hooke/history`` for the pipe wall (``zcylinder``) and the floor and ceiling (``z
 ``fix nve/sphere``, serial (one MPI rank, no OpenMP): the linear spring-dashpot with a
 tangential spring and a Coulomb cap that ours is (docs/model.md §6). Both get the bed of
 benchmarks/dem.py (a jittered lattice in the paper pipe, random velocities of 1e-3, relaxed by
-our code for 40 fluid steps) and our contact law: k_n, k_t = 2/7 k_n, the dashpots of
-restitution 0.97 as rates (LAMMPS multiplies gamma by the pair's effective mass), friction 0.3,
-the virtual mass as LAMMPS's mass, the sub-step dt = 1/10 fluid step and a Verlet skin of 0.2
-(LAMMPS rebuilds its list when a bead has moved skin/2, as ours does). No fluid forces and no
-gravity, as in benchmarks/dem.py.
+our code for 40 fluid steps) and our contact law: k_n, k_t = 2/7 k_n, the pair's and the wall's
+dashpots of restitution 0.97 as rates (LAMMPS multiplies gamma by the effective mass: m/2 for a
+pair, m at a wall), the normal force clipped at 0 (``limit_damping``), friction 0.3, the virtual
+mass as LAMMPS's mass, the sub-step dt = 1/10 fluid step and a Verlet skin of 0.2 (LAMMPS
+rebuilds its list when a bead has moved skin/2, as ours does). No fluid forces and no gravity,
+as in benchmarks/dem.py. Two differences remain: LAMMPS's moment of inertia is 0.4 m r^2 of its
+(virtual) mass, 1.20 times ours (dry mass); and it projects the tangential spring onto the
+contact plane without keeping its length, where ours rescales it.
 
 Rounds alternate the two (ours first in even rounds): ours steps ``--steps`` fluid steps of 10
 sub-steps from the relaxed snapshot; LAMMPS runs the same number of sub-steps, continuing its
@@ -68,13 +71,16 @@ def lammps_bed(lmp, position, velocity, walls, params):
     """Our bed and contact law in a LAMMPS instance (lattice units, LAMMPS ``units lj``)."""
     n = len(position)
     mass = params.dem_mass
-    pair_mass = 0.5 * mass
-    # LAMMPS's hooke: F_n = k_n delta - m_eff gamma_n v_n, so gamma = eta / m_eff (pair: m/2,
-    # wall: m); it takes one gamma for both, so the wall gets the pair's (a wall contact is rare)
-    gamma_n = params.normal_damping_pair / pair_mass
-    gamma_t = params.tangential_damping_pair / pair_mass
-    law = (f"{params.normal_stiffness!r} {params.tangential_stiffness!r} {gamma_n!r} {gamma_t!r} "
-           f"{params.friction!r} 1")
+
+    def law(normal_damping, tangential_damping, effective_mass):
+        # LAMMPS's hooke: F_n = k_n delta - m_eff gamma_n v_n, so gamma = eta / m_eff (a pair:
+        # m/2; a wall: m); limit_damping clips an attractive normal force to 0, as ours does
+        return (f"{params.normal_stiffness!r} {params.tangential_stiffness!r} "
+                f"{normal_damping / effective_mass!r} {tangential_damping / effective_mass!r} "
+                f"{params.friction!r} 1 limit_damping")
+
+    pair = law(params.normal_damping_pair, params.tangential_damping_pair, 0.5 * mass)
+    wall = law(params.normal_damping_wall, params.tangential_damping_wall, mass)
     cx, cy = walls.axis_x, walls.axis_y
     margin = 1.0
     commands = f"""
@@ -88,12 +94,12 @@ def lammps_bed(lmp, position, velocity, walls, params):
         create_box 1 box
         neighbor {params.neighbour_skin} bin
         neigh_modify delay 0 every 1 check yes
-        pair_style gran/hooke/history {law}
+        pair_style gran/hooke/history {pair}
         pair_coeff * *
         timestep {1.0 / params.dem_substeps!r}
         fix integrate all nve/sphere
-        fix pipe all wall/gran hooke/history {law} zcylinder {walls.radius!r}
-        fix ends all wall/gran hooke/history {law} zplane {walls.z_floor!r} {walls.z_ceiling!r}
+        fix pipe all wall/gran hooke/history {wall} zcylinder {walls.radius!r}
+        fix ends all wall/gran hooke/history {wall} zplane {walls.z_floor!r} {walls.z_ceiling!r}
     """
     lmp.commands_string(commands)
     shifted = position - np.array([cx, cy, 0.0])
@@ -119,7 +125,15 @@ def side_by_side(n=45000, solids_fraction=0.4, rounds=5, steps=3, params=None, t
     where lammps is missing. ``triad`` False leaves the bandwidth out (null)."""
     import numba
 
+    threads = numba.get_num_threads()
     numba.set_num_threads(1)
+    try:
+        return _side_by_side(n, solids_fraction, rounds, steps, params, triad)
+    finally:
+        numba.set_num_threads(threads)
+
+
+def _side_by_side(n, solids_fraction, rounds, steps, params, triad):
     params = params or ParticleParameters()
     position, velocity, walls, height = dem.bed(n, solids_fraction, params)
     zero = np.zeros((n, 3))
@@ -130,6 +144,18 @@ def side_by_side(n=45000, solids_fraction=0.4, rounds=5, steps=3, params=None, t
     lmp, note = open_lammps()
     figures = {"beads": n, "solids_fraction": solids_fraction, "dem_substeps": params.dem_substeps,
                "lammps_note": note, "threads": 1}
+    try:
+        return _rounds(lmp, figures, start_position, start_velocity, walls, params, rounds,
+                       steps, triad)
+    finally:
+        if lmp is not None:
+            lmp.close()
+
+
+def _rounds(lmp, figures, start_position, start_velocity, walls, params, rounds, steps, triad):
+    """The alternated rounds of ``side_by_side`` from the relaxed bed (``lmp`` None: ours only)."""
+    n = len(start_position)
+    zero = np.zeros((n, 3))
     substeps = steps * params.dem_substeps
     ours, theirs = [], []
     ours_contacts = None
@@ -164,7 +190,6 @@ def side_by_side(n=45000, solids_fraction=0.4, rounds=5, steps=3, params=None, t
         figures["lammps_over_ours"] = float(np.median([t / o for t, o in zip(theirs, ours)]))
         figures["lammps_contacts_per_bead"] = overlapping_pairs_per_bead(
             lmp.numpy.extract_atom("x")[:n].copy(), params.radius)
-        lmp.close()
     else:
         figures.update(lammps_ns_per_particle_substep=None, lammps_over_ours=None,
                        lammps_contacts_per_bead=None)
@@ -182,8 +207,9 @@ def report(f):
         return line + f"; LAMMPS: n/a ({f['lammps_note']})"
     return (line + f"; LAMMPS {f['lammps_ns_per_particle_substep']:.1f} "
             f"({f['lammps_contacts_per_bead']:.2f} pairs in contact/bead); LAMMPS/ours "
-            f"{f['lammps_over_ours']:.2f}; triad {f['triad_gbs_1_thread']:.1f} GB/s "
-            f"[{f['lammps_note']}]")
+            f"{f['lammps_over_ours']:.2f}; triad "
+            + (f"{f['triad_gbs_1_thread']:.1f} GB/s" if f["triad_gbs_1_thread"] else "not measured")
+            + f" [{f['lammps_note']}]")
 
 
 def main(argv=None):

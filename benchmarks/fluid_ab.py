@@ -17,11 +17,9 @@ Usage: python benchmarks/fluid_ab.py [--old REV] [--rounds R] [--steps S] [--thr
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import os
 import pathlib
-import subprocess
 import sys
 import tempfile
 import time
@@ -35,24 +33,12 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(ROOT))
 from bandwidth import measure_triad_bandwidth
 from lbm import make_case
+from old_module import load_old_module
 
 import solver.fluid as new_fluid
 
 OLD_NAME = "_fluid_ab_old"
 CASES = (("pipe_28x28x128", np.float32), ("pipe_28x28x128", np.float64), ("box_32x32x256", np.float64))
-
-
-def load_old_module(rev, folder):
-    """fluid.py of commit ``rev`` as the module solver._fluid_ab_old, from ``folder``."""
-    source = subprocess.run(["git", "show", f"{rev}:solver/fluid.py"], cwd=ROOT, check=True,
-                            capture_output=True, text=True).stdout
-    path = pathlib.Path(folder) / f"{OLD_NAME}.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location(f"solver.{OLD_NAME}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def state(fluid):
@@ -143,7 +129,7 @@ def main(argv=None):
     new_kernel = new_fluid.fused_step
     with tempfile.TemporaryDirectory() as folder:
         try:
-            report, equal_everywhere = compare(args, load_old_module(args.old, folder), new_kernel)
+            report, equal_everywhere = compare(args, load_old_module(args.old, "fluid", OLD_NAME, folder), new_kernel)
         finally:
             new_fluid.fused_step = new_kernel
             sys.modules.pop(f"solver.{OLD_NAME}", None)

@@ -7,8 +7,8 @@ Loads ``solver/forces.py`` of commit OLD (default HEAD~1) from a temporary folde
 ``solver._forces_ab_old`` (its relative imports resolve to this checkout's package), and calls
 its ``fluid_particle_forces`` and this checkout's in turn, 1 thread, on the random beds of
 benchmarks/dem.py's ``time_fluid_forces`` (slips of a few mm/s to cm/s in lattice units, phi
-uniform in [0, 0.5]): first once each, which must agree to 1e-12 of the largest force (else exit
-status 1), then ``--rounds`` rounds of 10 calls each, the order swapped every round. Prints, per
+uniform in [0, 0.5]): first once each, whose forces and torques must agree to 1e-12 of their
+largest value (else exit status 1), then ``--rounds`` rounds of 10 calls each, the order swapped every round. Prints, per
 drag law, each version's median ns per bead and the median of the per-round ratios old/new,
 with the triad bandwidth.
 """
@@ -16,10 +16,8 @@ with the triad bandwidth.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import pathlib
-import subprocess
 import sys
 import tempfile
 import time
@@ -32,43 +30,24 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(ROOT))
 from bandwidth import measure_triad_bandwidth  # noqa: E402
+from dem import random_force_inputs  # noqa: E402
+from old_module import load_old_module  # noqa: E402
 
 import solver.forces as new_forces  # noqa: E402
-from solver.particles import ParticleParameters, ParticleState  # noqa: E402
+from solver.particles import ParticleParameters  # noqa: E402
 
 OLD_NAME = "_forces_ab_old"
 
 
-def load_old_module(rev, folder):
-    source = subprocess.run(["git", "show", f"{rev}:solver/forces.py"], cwd=ROOT, check=True,
-                            capture_output=True, text=True).stdout
-    path = pathlib.Path(folder) / f"{OLD_NAME}.py"
-    path.write_text(source)
-    spec = importlib.util.spec_from_file_location(f"solver.{OLD_NAME}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def random_beds(n, seed=1):
-    """The inputs of benchmarks/dem.py's time_fluid_forces."""
-    rng = np.random.default_rng(seed)
-    state = ParticleState(rng.uniform(2, 20, (n, 3)), rng.normal(0, 5e-3, (n, 3)),
-                          rng.normal(0, 1e-3, (n, 3)))
-    u, w, a = (rng.normal(0, s, (n, 3)) for s in (5e-3, 5e-3, 1e-5))
-    return state, u, w, a, rng.uniform(0, 0.5, n)
-
-
 def compare(old, n, law, rounds):
     params = ParticleParameters(drag_law=law)
-    state, u, w, a, phi = random_beds(n)
+    state, u, w, a, phi = random_force_inputs(n)
     outs = [module.fluid_particle_forces(state, params, u, w, a, phi) for module in (old, new_forces)]
-    scale = max(float(np.abs(outs[0].particle_force).max()), 1e-300)
     for name in ("particle_force", "fluid_force_on_particle", "fluid_torque"):
+        scale = max(float(np.abs(getattr(outs[0], name)).max()), 1e-300)
         gap = float(np.abs(getattr(outs[0], name) - getattr(outs[1], name)).max())
         if gap > 1e-12 * scale:
-            print(f"forces_ab: {law}: {name} differs by {gap:.3g} (largest force {scale:.3g})")
+            print(f"forces_ab: {law}: {name} differs by {gap:.3g} (largest value {scale:.3g})")
             raise SystemExit(1)
     samples = {"old": [], "new": []}
     for r in range(rounds):
@@ -98,7 +77,7 @@ def main(argv=None):
     numba.set_num_threads(1)
     result = {"old": args.old, "beads": args.beads, "threads": 1, "laws": {}}
     with tempfile.TemporaryDirectory() as folder:
-        old = load_old_module(args.old, folder)
+        old = load_old_module(args.old, "forces", OLD_NAME, folder)
         for law in args.laws:
             r = compare(old, args.beads, law, args.rounds)
             result["laws"][law] = r

@@ -7,8 +7,8 @@ Issue 22's yardstick. The older commit is checked out in a git worktree (kept un
 ``--worktree-dir``, by default ~/.cache/fluidbed/worktrees, so that its numba cache survives
 between runs). Two worker processes (benchmarks/step_worker.py), one per version, each build
 the paper case from their own config/paper.yaml with the same drag law, load the same bed state
-(the ``bed_*`` arrays of a run's checkpoint: a fluidized bed, not only a fresh packing), sort
-it as a running bed is sorted, and take 5 warm-up steps. Then, round after round, each is asked
+(the ``bed_*`` arrays of a run's checkpoint: a fluidized bed, not only a fresh packing) at the
+superficial velocity that run imposed, sort it as a running bed is sorted, and take 5 warm-up steps. Then, round after round, each is asked
 for ``--steps`` steps in turn, the order swapped every round, so that both see the same machine.
 One thread each (the campaign's mode); only one worker runs at a time.
 
@@ -49,14 +49,16 @@ def worktree(commit: str, parent: Path) -> Path:
     return path
 
 
-def bed_state(checkpoint: Path, out: Path) -> Path:
-    """The checkpoint's bed arrays (verified: version and checksum) as a plain .npz."""
+def bed_state(checkpoint: Path, out: Path) -> tuple[Path, float]:
+    """The checkpoint's bed arrays (verified: version and checksum) as a plain .npz, and the
+    superficial velocity (m/s) its run imposed."""
     sys.path.insert(0, str(REPO))
     from solver.checkpoint import load
 
     state = load(checkpoint)
     np.savez(out, **{k[4:]: v for k, v in state.items() if k.startswith("bed_")})
-    return out
+    config = json.loads(str(state["config_json"]))
+    return out, float(config["inlet"]["superficial_velocity"])
 
 
 class Worker:
@@ -104,16 +106,23 @@ def main(argv=None):
         ap.error(f"--checkpoint {args.checkpoint}: no such file")
     old_tree = worktree(args.commit, args.worktree_dir)
     with tempfile.TemporaryDirectory() as tmp:
-        state = bed_state(args.checkpoint, Path(tmp) / "bed.npz")
+        state, velocity = bed_state(args.checkpoint, Path(tmp) / "bed.npz")
+        # the paper case of each version's own config/paper.yaml at the checkpoint's velocity
         setup = {"threads": args.threads, "drag_law": args.drag_law, "state": str(state),
-                 "warmup": 5}
+                 "warmup": 5, "overrides": [f"inlet.superficial_velocity={velocity!r}"]}
         print(f"compiling and warming up {old_tree} and {REPO} (minutes on a cold numba cache)",
               file=sys.stderr)
         old, new = Worker(old_tree, setup), Worker(REPO, setup)
-    for key in ("particles", "dt", "tau0", "threads"):
+    for key in ("particles", "dt", "tau0", "threads", "superficial_velocity",
+                "loaded_step_index"):
         if old.info[key] != new.info[key]:
             raise SystemExit(f"step_against_commit: the two beds differ in {key}: "
                              f"{old.info[key]} against {new.info[key]}")
+    for name, worker in (("old", old), ("new", new)):
+        if worker.info["state_arrays_not_kept"] or worker.info["state_arrays_missing"]:
+            print(f"step_against_commit: the {name} version left out the checkpoint's "
+                  f"{worker.info['state_arrays_not_kept']} and has no state for "
+                  f"{worker.info['state_arrays_missing']}", file=sys.stderr)
     triad = bandwidth.measure_triad_bandwidth(threads=1) / 1e9
     samples = {"old": [], "new": []}
     for r in range(args.rounds):
@@ -129,6 +138,11 @@ def main(argv=None):
         "commit": args.commit, "old_tree": str(old_tree), "checkpoint": str(args.checkpoint),
         "drag_law": args.drag_law, "threads": args.threads, "rounds": args.rounds,
         "steps_per_round": args.steps, "particles": new.info["particles"],
+        "bed_step_index": new.info["loaded_step_index"],
+        "state_arrays_left_out": {name: w.info["state_arrays_not_kept"]
+                                  for name, w in (("old", old), ("new", new))},
+        "state_arrays_missing": {name: w.info["state_arrays_missing"]
+                                 for name, w in (("old", old), ("new", new))},
         "old_ms_per_step": 1e3 * float(np.median(samples["old"])),
         "new_ms_per_step": 1e3 * float(np.median(samples["new"])),
         "speedup_median_of_round_ratios": float(np.median(ratios)),

@@ -27,15 +27,16 @@ def _bed(tree: Path, setup: dict):
     overrides = list(setup.get("overrides", []))
     config = tree / "config" / "paper.yaml"
     cfg = None
+    errors = []
     for key in ("drag_law", "drag_form"):
         try:
             cfg = load_config(config, overrides=overrides + [f"numerics.{key}={setup['drag_law']}"],
                               warn=False)
             break
         except Exception as error:  # noqa: BLE001 - each version names its own error type
-            last = error
+            errors.append(f"numerics.{key}: {error}")
     if cfg is None:
-        raise SystemExit(f"step_worker: {config}: {last}")
+        raise SystemExit(f"step_worker: {config}: " + "; ".join(errors))
     params = cfg.lattice()
     bed = FluidizedBed(params)
     if setup.get("state"):
@@ -44,15 +45,14 @@ def _bed(tree: Path, setup: dict):
         with np.load(setup["state"]) as data:
             state = dict(data)
         own = bed.state_arrays()
-        # only the arrays this version keeps, and particle attributes it has
+        # only the arrays this version keeps; the parent reports what was left out either way
         usable = {k: v for k, v in state.items() if k in own}
-        skipped = sorted(set(state) - set(usable))
         bed.load_state_arrays(usable)
         if getattr(bed, "particle_sort_interval", 0):
             bed.sort_particles()
             bed.coupling.update_weights(bed.particles.position)
-        print(f"step_worker {tree}: loaded {len(usable)} arrays, skipped {skipped}", file=sys.stderr)
-    return params, bed
+        return params, bed, sorted(set(state) - set(usable)), sorted(set(own) - set(usable))
+    return params, bed, [], []
 
 
 def main(argv=None):
@@ -70,10 +70,15 @@ def main(argv=None):
         if "setup" in command:
             setup = command["setup"]
             numba.set_num_threads(int(setup.get("threads", 1)))
-            params, bed = _bed(tree, setup)
+            params, bed, not_kept, not_in_state = _bed(tree, setup)
+            loaded_step = int(bed.step_index)
             for _ in range(int(setup.get("warmup", 5))):  # compiles, and first touch
                 bed.step()
             answer = {"particles": int(bed.particles.n), "dt": float(params.dt),
+                      "loaded_step_index": loaded_step, "state_arrays_not_kept": not_kept,
+                      "state_arrays_missing": not_in_state,
+                      "superficial_velocity": float(getattr(params, "superficial_velocity",
+                                                            float("nan"))),
                       "tau0": float(params.tau0),
                       "threads": numba.get_num_threads(), "step_index": int(bed.step_index),
                       "solver": str(Path(solver.__file__).resolve().parent)}

@@ -40,6 +40,7 @@ from .correlations import (
     n_richardson_zaki_1954,
     n_rowe_1987,
     richardson_zaki_correlations,
+    richardson_zaki_wall_factor,
     terminal_velocity,
 )
 
@@ -489,9 +490,10 @@ def rz_comparison(
     zenit = next((r for r in references if r["key"] == "zenit_1997"), None)
     target = lit.get("target_n_range")
     u_t_model = corr["u_t"]
-    # Richardson and Zaki's intercept for this pipe, from the standard drag curve (§9)
+    # Richardson and Zaki's intercept for this pipe, from the standard drag curve
+    # (docs/model.md §9)
     u_t_wall_corrected = (corr["terminal_velocity"]["clift_gauvin"]["u_t"]
-                          * 10.0 ** (-corr["d_over_D"]))
+                          * richardson_zaki_wall_factor(corr["d_over_D"]))
     result = {
         "fit": fit.to_dict(),
         "interval_k_sigma": k_sigma,

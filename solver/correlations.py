@@ -155,6 +155,12 @@ def terminal_velocity(
     return Re_t * nu / d, Re_t
 
 
+def richardson_zaki_wall_factor(d_over_D: float) -> float:
+    """Richardson & Zaki's (1954) intercept of log U against log eps for a pipe, over the
+    unbounded terminal velocity: u_i / u_t = 10^(-d/D) (docs/model.md §9)."""
+    return 10.0 ** (-d_over_D)
+
+
 def n_richardson_zaki_1954(Re_t: float, d_over_D: float) -> float:
     """Richardson & Zaki (1954) exponent, with their wall term below Re_t = 200."""
     if Re_t < 0.2:

@@ -251,9 +251,14 @@ def clift_gauvin_drag_coefficient_times_reynolds(reynolds):
     equal.) docs/model.md §4.1, §9."""
     if reynolds <= 0.0:
         return 24.0
-    log_re = math.log(reynolds)
-    return (24.0 * (1.0 + 0.152 * math.exp(0.677 * log_re))
-            + 0.417 * reynolds / (1.0 + 5070.0 * math.exp(-0.94 * log_re)))
+    return _clift_gauvin_of_log(reynolds, vecmath.log(reynolds))
+
+
+@njit(cache=True, inline="always")
+def _clift_gauvin_of_log(reynolds, log_reynolds):
+    """Clift-Gauvin's C_D Re given Re > 0 and ln Re (the force kernel's rows share ln Re_t)."""
+    return (24.0 * (1.0 + 0.152 * vecmath.exp(0.677 * log_reynolds))
+            + 0.417 * reynolds / (1.0 + 5070.0 * vecmath.exp(-0.94 * log_reynolds)))
 
 
 @njit(cache=True)
@@ -263,10 +268,16 @@ def rowe_exponent(terminal_reynolds):
     the same correlation; a test holds the two equal)."""
     if terminal_reynolds <= 0.0:
         return 4.7
-    return _rowe_exponent_of_power(0.175 * math.exp(0.75 * math.log(terminal_reynolds)))
+    return _rowe_exponent_of_power(_rowe_power_of_log(vecmath.log(terminal_reynolds)))
 
 
 ROWE_HIGH_REYNOLDS_LIMIT = 0.41 / 0.175  # n at Re_t -> infinity, 2.343
+
+
+@njit(cache=True, inline="always")
+def _rowe_power_of_log(log_terminal_reynolds):
+    """a = 0.175 Re_t^0.75, Rowe's power of Re_t, given ln Re_t."""
+    return 0.175 * vecmath.exp(0.75 * log_terminal_reynolds)
 
 
 @njit(cache=True, inline="always")
@@ -277,8 +288,26 @@ def _rowe_exponent_of_power(a):
 
 # Newton steps of the Richardson-Zaki law's Re_t: from the first guess ln Re_t = ln Re_s -
 # n(Re_s) ln eps, the residual after 4 steps is below 1e-12 everywhere in 1e-6 <= Re_s <= 1e6,
-# eps >= 0.38 (tests/test_forces_drag_laws.py)
+# eps >= 0.38 (tests/test_forces_drag_laws.py); after 3 it is up to 1.6e-9
 RICHARDSON_ZAKI_NEWTON_STEPS = 4
+
+
+@njit(cache=True, inline="always")
+def _richardson_zaki_first_guess(log_superficial_reynolds, log_porosity):
+    """ln Re_t = ln Re_s - n(Re_s) ln eps: Rowe's n taken at Re_s instead of Re_t."""
+    return (log_superficial_reynolds
+            - _rowe_exponent_of_power(_rowe_power_of_log(log_superficial_reynolds)) * log_porosity)
+
+
+@njit(cache=True, inline="always")
+def _richardson_zaki_newton_step(log_terminal_reynolds, log_porosity, log_superficial_reynolds):
+    """One Newton step on x = ln Re_t of the residual x + n(e^x) ln eps - ln Re_s."""
+    x = log_terminal_reynolds
+    a = _rowe_power_of_log(x)
+    n = _rowe_exponent_of_power(a)
+    # dn/da = (limit - 4.7)/(1 + a)^2, da/dx = 0.75 a
+    dn_dx = (ROWE_HIGH_REYNOLDS_LIMIT - 4.7) * 0.75 * a / ((1.0 + a) * (1.0 + a))
+    return x - (x + n * log_porosity - log_superficial_reynolds) / (1.0 + dn_dx * log_porosity)
 
 
 @njit(cache=True)
@@ -288,57 +317,44 @@ def richardson_zaki_terminal_reynolds(superficial_reynolds, porosity):
     ln Re_t. 0 for Re_s = 0."""
     if superficial_reynolds <= 0.0:
         return 0.0
-    log_eps = math.log(porosity)
-    target = math.log(superficial_reynolds)
-    x = target - rowe_exponent(superficial_reynolds) * log_eps
+    log_eps = vecmath.log(porosity)
+    target = vecmath.log(superficial_reynolds)
+    x = _richardson_zaki_first_guess(target, log_eps)
     for _ in range(RICHARDSON_ZAKI_NEWTON_STEPS):
-        a = 0.175 * math.exp(0.75 * x)
-        n = _rowe_exponent_of_power(a)
-        # dn/da = (limit - 4.7)/(1 + a)^2, da/dx = 0.75 a
-        dn_dx = (ROWE_HIGH_REYNOLDS_LIMIT - 4.7) * 0.75 * a / ((1.0 + a) * (1.0 + a))
-        residual = x + n * log_eps - target
-        x -= residual / (1.0 + dn_dx * log_eps)
-    return math.exp(x)
+        x = _richardson_zaki_newton_step(x, log_eps, target)
+    return vecmath.exp(x)
 
 
-# the kernel's floor on ln Re_s: below Re_s = e^-60 the law is its Stokes limit to 1e-20, and
-# the floor keeps ln 0 = -inf out of the Newton residual (inf - inf)
+# the kernel's floor on ln Re_s: below Re_s = e^-60 the law is its Stokes limit to about 1e-17,
+# below round-off, and the floor keeps ln 0 = -inf out of the Newton residual (inf - inf)
 _RICHARDSON_ZAKI_LOG_REYNOLDS_FLOOR = -60.0
 
 
 @njit(cache=True, inline="always")
 def _richardson_zaki_drag_factors(log_reynolds, log_porosity, m, stokes, log_terminal,
                                   terminal_power, drag_factor):
-    """The ``richardson_zaki`` law's K for the first ``m`` beads of a force-kernel chunk, given
-    the rows ln Re_p (interstitial) and ln eps; ``log_terminal`` and ``terminal_power`` are
-    scratch rows. The same Newton iteration as ``richardson_zaki_terminal_reynolds`` and the
-    same K as ``library_drag_factor``, written as loops over the rows with vecmath's exp so that
-    they vectorize: ln Re_s = ln Re_p + ln eps needs no logarithm, and each Newton step one
-    exponential (10 exponentials a bead in all, against 14 libm calls in the scalar closure)."""
-    # the first guess ln Re_t = ln Re_s - n(Re_s) ln eps
+    """The ``richardson_zaki`` law's K (docs/model.md §4.1) for the first ``m`` beads of a
+    force-kernel chunk, given the rows ln Re_p (interstitial) and ln eps; ``log_terminal`` and
+    ``terminal_power`` are scratch rows. The steps of ``richardson_zaki_terminal_reynolds`` and
+    ``library_drag_factor``, each a loop over the rows so that it vectorizes: ln Re_s =
+    ln Re_p + ln eps needs no logarithm, each Newton step one exponential (10 a bead in all,
+    against 13 exponentials and 3 logarithms in the scalar closure)."""
     for t in range(m):
         target = max(log_reynolds[t] + log_porosity[t], _RICHARDSON_ZAKI_LOG_REYNOLDS_FLOOR)
-        n = _rowe_exponent_of_power(0.175 * vecmath.exp(0.75 * target))
-        log_terminal[t] = target - n * log_porosity[t]
+        log_terminal[t] = _richardson_zaki_first_guess(target, log_porosity[t])
     for _ in range(RICHARDSON_ZAKI_NEWTON_STEPS):
         for t in range(m):
-            x = log_terminal[t]
-            log_eps = log_porosity[t]
-            target = max(log_reynolds[t] + log_eps, _RICHARDSON_ZAKI_LOG_REYNOLDS_FLOOR)
-            a = 0.175 * vecmath.exp(0.75 * x)
-            n = _rowe_exponent_of_power(a)
-            dn_dx = (ROWE_HIGH_REYNOLDS_LIMIT - 4.7) * 0.75 * a / ((1.0 + a) * (1.0 + a))
-            log_terminal[t] = x - (x + n * log_eps - target) / (1.0 + dn_dx * log_eps)
+            target = max(log_reynolds[t] + log_porosity[t], _RICHARDSON_ZAKI_LOG_REYNOLDS_FLOOR)
+            log_terminal[t] = _richardson_zaki_newton_step(log_terminal[t], log_porosity[t],
+                                                           target)
     # K = (3/4) rho_f nu [C_D Re](Re_t) eps^(2 - n(Re_t)) / d^2, Clift-Gauvin's C_D Re
     for t in range(m):
-        x = log_terminal[t]
-        n = _rowe_exponent_of_power(0.175 * vecmath.exp(0.75 * x))
+        n = _rowe_exponent_of_power(_rowe_power_of_log(log_terminal[t]))
         terminal_power[t] = vecmath.exp((2.0 - n) * log_porosity[t])
     for t in range(m):
         x = log_terminal[t]
-        cd_re = (24.0 * (1.0 + 0.152 * vecmath.exp(0.677 * x))
-                 + 0.417 * vecmath.exp(x) / (1.0 + 5070.0 * vecmath.exp(-0.94 * x)))
-        drag_factor[t] = stokes / 24.0 * cd_re * terminal_power[t]
+        drag_factor[t] = (stokes / 24.0 * _clift_gauvin_of_log(vecmath.exp(x), x)
+                          * terminal_power[t])
 
 
 @njit(cache=True)
@@ -373,7 +389,7 @@ def library_drag_factor(slip_speed, solids_fraction, radius, viscosity, fluid_de
         terminal_reynolds = richardson_zaki_terminal_reynolds(superficial_reynolds, porosity)
         n = rowe_exponent(terminal_reynolds)
         return (stokes / 24.0 * clift_gauvin_drag_coefficient_times_reynolds(terminal_reynolds)
-                * math.exp((2.0 - n) * math.log(porosity)))
+                * vecmath.exp((2.0 - n) * vecmath.log(porosity)))
     return math.nan
 
 

@@ -31,7 +31,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from . import analysis
+from . import analysis, correlations
 
 __all__ = [
     "plot_fluidization",
@@ -159,8 +159,9 @@ def plot_fluidization(
     whole :func:`solver.analysis.rz_comparison` dict (then ``references`` default to its
     ``references`` and the single-sphere u_t to its correlations). ``references``: a list of
     dicts with ``n`` and ``label`` (and ``kind``); by default the literature file evaluated
-    for ``bed``. Reference laws use ``reference_u_t``: ``"single_sphere"`` (the model's
-    Schiller-Naumann u_t for the bead), ``"fit"`` (the fitted u_t), or a number [m/s].
+    for ``bed``. Reference laws use ``reference_u_t``: ``"single_sphere"`` (the u_t of the
+    comparison's single sphere: its run's drag law's, ``correlations.single_sphere_drag_law``;
+    Schiller-Naumann without a comparison), ``"fit"`` (the fitted u_t), or a number [m/s].
     Points left out of the fit are drawn open.
     """
     U, phi, sigma = _points(summary_or_points)
@@ -317,7 +318,7 @@ def plot_validation(summaries: Mapping[str, xr.Dataset], collected: Mapping[str,
         ax.errorbar(1.0 - phi, U / u_t, xerr=sigma, fmt="o", color=color, markersize=4,
                     capsize=1.5, label=f"{row['label']} (Re$_t$ {row['Re_t']:.0f})")
         voidage = np.linspace(max(0.5, float(np.min(1.0 - phi)) - 0.03), 1.0, 50)
-        wall = 10.0 ** (-row["d_over_D"])
+        wall = correlations.richardson_zaki_wall_factor(row["d_over_D"])
         corr = row["correlations"]
         ax.plot(voidage, wall * voidage ** corr["richardson_zaki_1954"], "--", color=color,
                 linewidth=0.9)

@@ -29,7 +29,7 @@ import math
 from typing import Any, Mapping
 
 from . import homogeneous_bed
-from .correlations import BedProperties, richardson_zaki_correlations
+from .correlations import BedProperties, richardson_zaki_correlations, richardson_zaki_wall_factor
 
 __all__ = ["EXPONENT_TOLERANCE", "INTERCEPT_TOLERANCE", "SAME_WALL_RATIO", "material_verdict",
            "collect", "markdown_table"]
@@ -60,13 +60,13 @@ def material_verdict(fit_verdict: Mapping[str, Any], *, label: str, source: str,
     fit = fit_verdict["fit"]
     bed = _bed(fit_verdict["correlations"])
     # the correlations at the Clift-Gauvin Re_t, the standard drag curve the intercept uses
-    # (the fit's own JSON evaluates them at the model's Schiller-Naumann Re_t)
+    # (the fit's own JSON evaluates them at the Re_t of its law's single sphere)
     corr = richardson_zaki_correlations(bed, drag_law="clift_gauvin")
     systematics = fit_verdict.get("systematics", {})
     n_corr = corr["n"]
     d_over_D = corr["d_over_D"]
     u_t_cg = corr["u_t"]
-    intercept = u_t_cg * 10.0 ** (-d_over_D)
+    intercept = u_t_cg * richardson_zaki_wall_factor(d_over_D)
     target_n = 0.5 * (n_corr["richardson_zaki_1954"] + n_corr["khan_richardson_1989"])
     velocities = [point["superficial_velocity"] for point in fit["points_used"]]
     homogeneous = homogeneous_bed.fit_exponent(drag_law, bed, velocities)

@@ -277,3 +277,13 @@ def test_fit_variants_measure_what_each_choice_moves():
     assert shifts["the other weighting"] == pytest.approx(weighted - base, abs=1e-12)
     assert out["n_systematic_analysis"] == pytest.approx(max(abs(v) for v in shifts.values()))
     assert abs(ends - base) > 0.05  # the perturbed end point matters
+
+
+def test_the_schiller_naumann_laws_are_the_solvers():
+    # correlations names the solver's Schiller-Naumann forms; forces owns their codes
+    from solver import forces
+    from solver.correlations import single_sphere_drag_law
+
+    for name, code in forces.DRAG_LAW_CODES.items():
+        expected = "schiller_naumann" if code <= forces.DRAG_LAW_MIXED else "clift_gauvin"
+        assert single_sphere_drag_law(name) == expected, name

@@ -20,7 +20,11 @@ def test_missing_lammps_gives_null_figures_with_the_reason(without_lammps):
 
     lmp, note = dem_lammps.open_lammps()
     assert lmp is None and "lammps not installed" in note
+    import numba
+
+    threads = numba.get_num_threads()
     figures = dem_lammps.side_by_side(n=400, rounds=1, steps=1, triad=False)
+    assert numba.get_num_threads() == threads  # the benchmark's 1 thread does not leak
     assert figures["lammps_over_ours"] is None and figures["lammps_ns_per_particle_substep"] is None
     assert figures["lammps_note"] == note
     assert figures["ours_ns_per_particle_substep"] > 0
