@@ -373,11 +373,14 @@ def fit_variants(summary: xr.Dataset, *, weighted: bool = True,
     the lowest and the highest velocity the fit used left out (the packed-bed end and the dilute
     end, where the law holds least); and, where the summary has its profiles and bed height,
     each of :data:`SOLIDS_FRACTION_DEFINITIONS` (``bed`` gives the bead, fluid and pipe they
-    need; by default the summary's first run's). A weighted variant also leaves out points
-    without a positive error, as the weighted fit does. ``n_systematic_analysis`` is the largest
-    |n_variant - n| and ``u_t_systematic_analysis`` the largest |u_t_variant - u_t|. They cover
-    the choices of the analysis only, not the model's (resolution, closures, DEM, the start-up
-    window), which need other simulations. Returns a JSON-ready dict (NaN becomes None)."""
+    need; by default the summary's first run's); and, where the summary has every run's
+    ``bed_solids_fraction_window_drift``, the bed solids fraction of the last half of the
+    averaging window only (a bed still expanding or settling while it was averaged moves it).
+    A weighted variant also leaves out points without a positive error, as the weighted fit
+    does. ``n_systematic_analysis`` is the largest |n_variant - n| and
+    ``u_t_systematic_analysis`` the largest |u_t_variant - u_t|. They cover the choices of the
+    analysis and the drift within the averaging window, not the model's (resolution, closures,
+    DEM) nor a drift slower than the run, which need other simulations. Returns a JSON-ready dict (NaN becomes None)."""
     base = fit_summary(summary, weighted=weighted)
     variants = {}
     if "bed_mean_solids_fraction_std" in summary:  # without errors both weightings are one fit
@@ -399,6 +402,13 @@ def fit_variants(summary: xr.Dataset, *, weighted: bool = True,
             if np.all(np.isfinite(phi)):
                 variants[f"solids fraction: {name}"] = fit_summary(
                     _with_solids_fraction(summary, phi), weighted=weighted)
+    if WINDOW_DRIFT in summary:
+        drift = np.asarray(summary[WINDOW_DRIFT].values, dtype=float)
+        if np.all(np.isfinite(drift)):
+            # the second half's mean is the whole window's times (1 + drift/2)
+            phi = np.asarray(summary["bed_mean_solids_fraction"].values, dtype=float)
+            variants["the last half of the averaging window"] = fit_summary(
+                _with_solids_fraction(summary, phi * (1.0 + 0.5 * drift)), weighted=weighted)
     shifts = {name: fit.n - base.n for name, fit in variants.items()}
     u_t_shifts = {name: fit.u_t - base.u_t for name, fit in variants.items()}
     return _json_clean({
@@ -417,9 +427,10 @@ def fit_variants(summary: xr.Dataset, *, weighted: bool = True,
             "superficial_velocity": [float(u) for u in summary[SUMMARY_DIMENSION].values],
             "paper": [float(v) for v in summary["bed_mean_solids_fraction"].values],
             **{name: [float(v) for v in phi] for name, phi in definitions.items()}},
-        "covers": "the analysis' choices only (weighting, which velocity, end points, the "
-                  "definition of the bed's solids fraction); not the model's (resolution, "
-                  "closures, DEM, start-up window)",
+        "covers": "the analysis' choices (weighting, which velocity, end points, the "
+                  "definition of the bed's solids fraction) and, where the summary has it, the "
+                  "drift within the averaging window; not the model's (resolution, closures, "
+                  "DEM) nor a drift slower than the run",
     })
 
 
@@ -529,6 +540,29 @@ def rz_comparison(
 
 # ======================================================================================
 # Summary of a sweep
+#: the summary's per-run drift of the bed solids fraction across the averaging window
+WINDOW_DRIFT = "bed_solids_fraction_window_drift"
+
+
+def averaging_window_drift(run: xr.Dataset) -> float:
+    """How far a run's bed was from steady while it was averaged: (mean of the second half -
+    mean of the first half) / mean of the instantaneous bed solids fraction
+    (``bed_solids_fraction(time)``) over the window from the run's ``run.averaging_start``.
+    A bed still expanding when averaging starts gives a negative drift. NaN for a run without
+    that series, its config, or 4 samples in the window."""
+    if "bed_solids_fraction" not in run or "config_json" not in run.attrs:
+        return float("nan")
+    start = json.loads(str(run.attrs["config_json"])).get("run", {}).get("averaging_start")
+    if start is None:
+        return float("nan")
+    time = np.asarray(run["time"].values, dtype=float)
+    phi = np.asarray(run["bed_solids_fraction"].values, dtype=float)[time >= float(start)]
+    if phi.size < 4:
+        return float("nan")
+    half = phi.size // 2
+    return float((phi[-half:].mean() - phi[:half].mean()) / phi.mean())
+
+
 def summarize_runs(
     datasets: Iterable[xr.Dataset | str | os.PathLike],
     *,
@@ -574,6 +608,9 @@ def summarize_runs(
                          ("run_config_json", "config_json")):
             piece[var] = xr.DataArray(str(attrs.get(key, "")))
         piece["run_source"] = xr.DataArray(name)
+        piece[WINDOW_DRIFT] = xr.DataArray(averaging_window_drift(ds), attrs={
+            "units": "1", "long_name": "(mean of the second half - mean of the first half) of "
+            "the bed solids fraction over the averaging window, over its mean"})
         piece = piece.expand_dims({SUMMARY_DIMENSION: [U]})
         pieces.append(piece)
         velocities.append(U)
