@@ -54,9 +54,14 @@ def test_the_reference_is_the_paper_campaign(campaign, verdict):
         configs = [json.loads(str(c)) for c in summary["run_config_json"].values]
     assert velocities_cm_s == sorted(round(float(u), 2) for u in campaign["velocities"])
     paper = yaml.safe_load((REPO / campaign["base_config"]).read_text())
+    law = paper["numerics"]["drag_law"]
     for config in configs:
         assert config["particles"]["count"] == paper["particles"]["count"]
         assert config["run"]["duration"] == pytest.approx(campaign["set"]["run.duration"])
+        # a rerun of the main job is compared with a campaign of the same law (drag_form is
+        # the key's older name)
+        numerics = config["numerics"]
+        assert numerics.get("drag_law", numerics.get("drag_form")) == law
     assert verdict.get("purpose", "measurement") != "smoke test"
 
 
